@@ -1,0 +1,1 @@
+//! (stage `bench`: see the design doc; filled in by its issue.)

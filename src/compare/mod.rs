@@ -1,0 +1,1 @@
+//! (stage `compare`: see the design doc; filled in by its issue.)

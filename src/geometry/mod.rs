@@ -1,0 +1,1 @@
+//! (stage `geometry`: see the design doc; filled in by its issue.)

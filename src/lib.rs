@@ -1,0 +1,23 @@
+//! luxcheck: checks whether HDR captures are photometrically honest.
+//!
+//! Data flows one way, one module per stage:
+//! [`manifest`] → load ([`image`], [`raw`], [`merge`]) → calibrate and expose
+//! ([`photometry`]) → view ([`geometry`]) → [`compare`] → [`report`].
+//! [`synth`] makes ground-truth captures; [`bench`] measures speed against accuracy;
+//! [`cli`] is the command-line front end the binary calls.
+
+pub mod bench;
+pub mod cli;
+pub mod compare;
+pub mod geometry;
+pub mod image;
+pub mod manifest;
+pub mod merge;
+pub mod photometry;
+pub mod raw;
+pub mod report;
+pub mod synth;
+pub mod util;
+
+pub use image::Image;
+pub use photometry::{CameraExposure, Colourspace, IlluminanceMethod, LensParameters};

@@ -1,0 +1,1 @@
+//! (stage `manifest`: see the design doc; filled in by its issue.)

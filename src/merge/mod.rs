@@ -1,0 +1,1 @@
+//! (stage `merge`: see the design doc; filled in by its issue.)

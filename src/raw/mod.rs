@@ -1,0 +1,1 @@
+//! (stage `raw`: see the design doc; filled in by its issue.)

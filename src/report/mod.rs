@@ -1,0 +1,1 @@
+//! (stage `report`: see the design doc; filled in by its issue.)

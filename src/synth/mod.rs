@@ -1,0 +1,1 @@
+//! (stage `synth`: see the design doc; filled in by its issue.)
