@@ -1,1 +1,4 @@
-//! (stage `raw`: see the design doc; filled in by its issue.)
+//! Raw frames: rawler decode (panics contained), EXIF exposure, black/white levels, CFA,
+//! demosaic, DNG writing; LDR frames (JPEG/PNG/TIFF) linearised by a curve or response.
+
+pub mod ldr;
