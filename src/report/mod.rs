@@ -1,1 +1,135 @@
-//! (stage `report`: see the design doc; filled in by its issue.)
+//! Reports: `results.csv` and `summary.json` for machines, plots and a self-contained
+//! `report.html` for people. Every file is written atomically.
+//!
+//! The record type is [`ResultRow`]: one per capture × frame × illuminance method, or one
+//! failed row per capture that could not be checked (with its error). The harness fills rows;
+//! this module only formats them, and `compare`/`merge-results` read them back from
+//! `summary.json`.
+
+pub mod csv_out;
+pub mod html;
+pub mod plots;
+pub mod summary;
+
+pub use summary::{RunSummary, SUMMARY_FILE, RESULTS_FILE, REPORT_FILE};
+
+use serde::{Deserialize, Serialize};
+
+use crate::compare::Flag;
+
+/// The outcome of one capture × frame × method.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ResultRow {
+    /// Capture id (unique in a run).
+    pub capture_id: String,
+    /// Manifest the capture came from.
+    pub manifest: String,
+    /// Index of the frame within the capture (None for a capture-level failure).
+    pub frame: Option<usize>,
+    /// Illuminance method used for calibration.
+    pub method: Option<String>,
+    /// HDRI file.
+    pub hdri: Option<String>,
+    /// Raw frame file.
+    pub raw: Option<String>,
+    /// Metered upper-hemisphere illuminance, lx.
+    pub lux_measured: Option<f64>,
+    /// HDRI's upper-hemisphere illuminance before calibration, `lagarde2016`.
+    pub ev_lagarde2016: Option<f64>,
+    /// HDRI's upper-hemisphere illuminance before calibration, `exact`.
+    pub ev_exact: Option<f64>,
+    /// Calibration scale applied to the HDRI (lux / E_v by `method`).
+    pub scale: Option<f64>,
+    /// f-number used.
+    pub f_number: Option<f64>,
+    /// Exposure time used, s.
+    pub exposure_time: Option<f64>,
+    /// ISO speed used.
+    pub iso: Option<f64>,
+    /// ND filter, stops.
+    pub nd_stops: Option<f64>,
+    /// ISO 12232 lens factor q used.
+    pub q: Option<f64>,
+    /// Exposure convention of the prediction (`saturation_based_speed`).
+    pub convention: Option<String>,
+    /// Where each exposure setting and the sensor size came from.
+    pub sources: Option<String>,
+    /// Σ min(pred, 1) / Σ min(raw, 1).
+    pub clipped_ratio: Option<f64>,
+    /// log2(pred/raw) statistics.
+    pub log2_mean: Option<f64>,
+    pub log2_median: Option<f64>,
+    pub log2_mad: Option<f64>,
+    pub log2_p05: Option<f64>,
+    pub log2_p95: Option<f64>,
+    /// Tile-bootstrap 95 % CI of `clipped_ratio`.
+    pub ci_low: Option<f64>,
+    pub ci_high: Option<f64>,
+    /// Saturated fractions of the valid pixels.
+    pub frac_sat_pred: Option<f64>,
+    pub frac_sat_raw: Option<f64>,
+    /// Accuracy tier (`A`, `B`, `C`, `fail`).
+    pub tier: Option<String>,
+    /// `pass`, `fail` (tier worse than required) or `error` (could not be checked).
+    pub verdict: String,
+    /// QA flags with their evidence.
+    pub flags: Vec<Flag>,
+    /// Wall time of this capture's work shared by its rows, s.
+    pub seconds: f64,
+    /// Why the row could not be computed (verdict `error`).
+    pub error: Option<String>,
+    /// Plot files of this row, relative to the run folder.
+    pub plots: Vec<String>,
+}
+
+impl ResultRow {
+    /// Key that identifies the row across runs: capture, frame and method.
+    pub fn key(&self) -> (String, Option<usize>, Option<String>) {
+        (self.capture_id.clone(), self.frame, self.method.clone())
+    }
+
+    /// A failed row for a capture that could not be checked.
+    pub fn failed(capture_id: &str, manifest: &str, error: String) -> Self {
+        Self {
+            capture_id: capture_id.to_string(),
+            manifest: manifest.to_string(),
+            verdict: VERDICT_ERROR.to_string(),
+            error: Some(error),
+            ..Default::default()
+        }
+    }
+
+    /// The flags' names joined by `;` (the CSV form).
+    pub fn flag_names(&self) -> String {
+        self.flags.iter().map(|f| f.kind.name()).collect::<Vec<_>>().join(";")
+    }
+}
+
+/// Verdict of a row whose tier meets the requirement.
+pub const VERDICT_PASS: &str = "pass";
+/// Verdict of a row whose tier is worse than required.
+pub const VERDICT_FAIL: &str = "fail";
+/// Verdict of a row that could not be computed.
+pub const VERDICT_ERROR: &str = "error";
+
+/// Errors writing reports; each names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{path}: {source}")]
+    Io {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Format { path: std::path::PathBuf, message: String },
+}
+
+impl ReportError {
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        Self::Io { path: path.to_path_buf(), source }
+    }
+    pub(crate) fn format(path: &std::path::Path, message: impl ToString) -> Self {
+        Self::Format { path: path.to_path_buf(), message: message.to_string() }
+    }
+}

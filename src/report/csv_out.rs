@@ -1,0 +1,103 @@
+//! `results.csv`: one line per row, the columns of the design document.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::{ReportError, ResultRow};
+use crate::util::atomic_write;
+
+/// The CSV form of a row (flags as `;`-separated names; evidence is in `summary.json`).
+#[derive(Serialize)]
+struct CsvRow<'a> {
+    capture_id: &'a str,
+    frame: Option<usize>,
+    method: Option<&'a str>,
+    hdri: Option<&'a str>,
+    raw: Option<&'a str>,
+    lux_measured: Option<f64>,
+    ev_lagarde2016: Option<f64>,
+    ev_exact: Option<f64>,
+    scale: Option<f64>,
+    f_number: Option<f64>,
+    exposure_time: Option<f64>,
+    iso: Option<f64>,
+    nd_stops: Option<f64>,
+    q: Option<f64>,
+    convention: Option<&'a str>,
+    clipped_ratio: Option<f64>,
+    log2_mean: Option<f64>,
+    log2_median: Option<f64>,
+    log2_mad: Option<f64>,
+    log2_p05: Option<f64>,
+    log2_p95: Option<f64>,
+    ci_low: Option<f64>,
+    ci_high: Option<f64>,
+    frac_sat_pred: Option<f64>,
+    frac_sat_raw: Option<f64>,
+    tier: Option<&'a str>,
+    verdict: &'a str,
+    flags: String,
+    seconds: f64,
+    sources: Option<&'a str>,
+    manifest: &'a str,
+    error: Option<&'a str>,
+}
+
+/// The CSV header, in column order.
+pub const CSV_COLUMNS: [&str; 32] = [
+    "capture_id", "frame", "method", "hdri", "raw", "lux_measured", "ev_lagarde2016", "ev_exact", "scale",
+    "f_number", "exposure_time", "iso", "nd_stops", "q", "convention", "clipped_ratio", "log2_mean",
+    "log2_median", "log2_mad", "log2_p05", "log2_p95", "ci_low", "ci_high", "frac_sat_pred", "frac_sat_raw",
+    "tier", "verdict", "flags", "seconds", "sources", "manifest", "error",
+];
+
+/// Writes `rows` to `path` as CSV, atomically. Non-finite numbers are written empty.
+pub fn write_results_csv(path: &Path, rows: &[ResultRow]) -> Result<(), ReportError> {
+    let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
+    atomic_write(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        for r in rows {
+            out.serialize(CsvRow {
+                capture_id: &r.capture_id,
+                frame: r.frame,
+                method: r.method.as_deref(),
+                hdri: r.hdri.as_deref(),
+                raw: r.raw.as_deref(),
+                lux_measured: finite(r.lux_measured),
+                ev_lagarde2016: finite(r.ev_lagarde2016),
+                ev_exact: finite(r.ev_exact),
+                scale: finite(r.scale),
+                f_number: finite(r.f_number),
+                exposure_time: finite(r.exposure_time),
+                iso: finite(r.iso),
+                nd_stops: finite(r.nd_stops),
+                q: finite(r.q),
+                convention: r.convention.as_deref(),
+                clipped_ratio: finite(r.clipped_ratio),
+                log2_mean: finite(r.log2_mean),
+                log2_median: finite(r.log2_median),
+                log2_mad: finite(r.log2_mad),
+                log2_p05: finite(r.log2_p05),
+                log2_p95: finite(r.log2_p95),
+                ci_low: finite(r.ci_low),
+                ci_high: finite(r.ci_high),
+                frac_sat_pred: finite(r.frac_sat_pred),
+                frac_sat_raw: finite(r.frac_sat_raw),
+                tier: r.tier.as_deref(),
+                verdict: &r.verdict,
+                flags: r.flag_names(),
+                seconds: r.seconds,
+                sources: r.sources.as_deref(),
+                manifest: &r.manifest,
+                error: r.error.as_deref(),
+            })
+            .map_err(std::io::Error::other)?;
+        }
+        if rows.is_empty() {
+            out.write_record(CSV_COLUMNS).map_err(std::io::Error::other)?;
+        }
+        out.flush()
+    })
+    .map_err(|e| ReportError::io(path, e))
+}
