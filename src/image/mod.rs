@@ -1,16 +1,33 @@
 //! The [`Image`] type every stage passes along, and HDR image I/O:
-//! OpenEXR (via `exr`), Radiance `.hdr` (via `image`), TIFF/PNG/JPEG (via `image`).
+//! OpenEXR (via `exr`, [`exr`](self::exr)), Radiance `.hdr` (via `image`, [`hdr`]),
+//! TIFF/PNG/JPEG (via `image`, [`ldr`]).
 //!
 //! Pixels are linear RGB f32 in an `ndarray::Array3` of shape (height, width, 3),
 //! row 0 at the top; single-channel (Y) files are expanded to R = G = B = Y, which keeps
 //! luminance unchanged because every colourspace's weights sum to 1.
+//!
+//! Formats are recognised by their magic bytes, never by the file name. Every error
+//! names the file.
 
 use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use ndarray::Array3;
 
 use crate::photometry::Colourspace;
+
+pub mod exr;
+pub mod hdr;
+pub mod ldr;
+
+/// Attribute holding the colourspace name (colour-science spelling) in files luxcheck writes.
+pub const COLOURSPACE_ATTRIBUTE: &str = "luxcheck:colourspace";
+/// Attribute set by [`read_image`]: the container format that was decoded
+/// (`OpenEXR`, `Radiance RGBE`, `TIFF`, `PNG`, `JPEG`).
+pub const FORMAT_ATTRIBUTE: &str = "luxcheck:source_format";
+/// Attribute set by [`read_image`] for EXR files: which layer and channels were read.
+pub const CHANNELS_ATTRIBUTE: &str = "luxcheck:source_channels";
 
 /// A linear RGB image that knows its colourspace and carries string metadata.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,7 +75,7 @@ pub enum ImageError {
     /// The file's format is not one luxcheck reads.
     #[error("{path}: unsupported image format: {reason}")]
     UnsupportedFormat { path: PathBuf, reason: String },
-    /// An EXR compression the decoder cannot read (e.g. DWAA/DWAB).
+    /// An EXR compression the decoder cannot read (e.g. HTJ2K).
     #[error("{path}: EXR compression {compression} is not supported; re-save the file with ZIP, PIZ, RLE or no compression")]
     UnsupportedCompression { path: PathBuf, compression: String },
     /// The file is damaged or not what its name says.
@@ -74,6 +91,9 @@ pub enum ImageError {
         channel: usize,
         value: f32,
     },
+    /// Pixels cannot be stored as requested (e.g. beyond the range of half floats).
+    #[error("{path}: cannot write: {message}")]
+    Unrepresentable { path: PathBuf, message: String },
 }
 
 /// Sample type written to EXR files.
@@ -82,27 +102,175 @@ pub enum ExrSample {
     /// 32-bit float (exact for luxcheck's f32 pixels).
     #[default]
     Float,
-    /// 16-bit half float (OpenEXR `half`), rounded to nearest.
+    /// 16-bit half float (OpenEXR `half`), rounded to nearest even.
     Half,
+}
+
+/// Container formats [`read_image`] recognises by their first bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// OpenEXR (`76 2f 31 01`).
+    OpenExr,
+    /// Radiance RGBE (`#?RADIANCE`, `#?RGBE`, or any `#?` program line).
+    Radiance,
+    /// TIFF (`II*\0` or `MM\0*`).
+    Tiff,
+    /// PNG (`\x89PNG`).
+    Png,
+    /// JPEG (`FF D8 FF`).
+    Jpeg,
+}
+
+impl ImageFormat {
+    /// The format of a file starting with `magic`, if it is one luxcheck reads.
+    pub fn from_magic(magic: &[u8]) -> Option<Self> {
+        Some(match magic {
+            [0x76, 0x2f, 0x31, 0x01, ..] => Self::OpenExr,
+            [b'#', b'?', ..] => Self::Radiance,
+            [b'I', b'I', 0x2a, 0x00, ..] | [b'M', b'M', 0x00, 0x2a, ..] => Self::Tiff,
+            [0x89, b'P', b'N', b'G', ..] => Self::Png,
+            [0xff, 0xd8, 0xff, ..] => Self::Jpeg,
+            _ => return None,
+        })
+    }
+
+    /// Name recorded in [`FORMAT_ATTRIBUTE`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::OpenExr => "OpenEXR",
+            Self::Radiance => "Radiance RGBE",
+            Self::Tiff => "TIFF",
+            Self::Png => "PNG",
+            Self::Jpeg => "JPEG",
+        }
+    }
 }
 
 /// Reads an image by its content (magic bytes), not its name: OpenEXR, Radiance RGBE,
 /// TIFF, PNG or JPEG. HDR formats are returned as stored (linear); 8/16-bit formats are
 /// returned as stored values scaled to [0, 1] *without* linearisation (the raw module
 /// linearises LDR frames). Non-finite pixels are an error naming the first one.
+///
+/// The colourspace is taken from the `luxcheck:colourspace` attribute, else from an EXR
+/// `chromaticities` attribute that matches a known colourspace, else sRGB; callers
+/// override it when the user says otherwise. [`FORMAT_ATTRIBUTE`] (and for EXR
+/// [`CHANNELS_ATTRIBUTE`]) record what was decoded.
 pub fn read_image(path: &Path) -> Result<Image, ImageError> {
-    Err(ImageError::UnsupportedFormat {
+    let io_error = |source| ImageError::Io {
         path: path.to_path_buf(),
-        reason: "image reading is not implemented yet".into(),
+        source,
+    };
+    let mut magic = [0u8; 16];
+    let len = {
+        let mut file = std::fs::File::open(path).map_err(io_error)?;
+        if file.metadata().map_err(io_error)?.is_dir() {
+            return Err(io_error(std::io::Error::other("is a directory, expected an image file")));
+        }
+        read_up_to(&mut file, &mut magic).map_err(io_error)?
+    };
+    let decode_error = |message: String| ImageError::Decode {
+        path: path.to_path_buf(),
+        message,
+    };
+    if len == 0 {
+        return Err(decode_error("the file is empty".into()));
+    }
+    let format = ImageFormat::from_magic(&magic[..len]).ok_or_else(|| {
+        decode_error(format!(
+            "not an OpenEXR, Radiance .hdr, TIFF, PNG or JPEG file (it starts with bytes {})",
+            magic[..len.min(8)].iter().map(|b| format!("{b:02x}")).collect::<Vec<_>>().join(" ")
+        ))
+    })?;
+    let mut image = match format {
+        ImageFormat::OpenExr => exr::read_exr(path)?,
+        ImageFormat::Radiance => hdr::read_radiance(path)?,
+        ImageFormat::Tiff | ImageFormat::Png | ImageFormat::Jpeg => ldr::read_ldr(path, format)?,
+    };
+    image.attributes.insert(FORMAT_ATTRIBUTE.into(), format.name().into());
+    if let Some(cs) = image.attributes.get(COLOURSPACE_ATTRIBUTE) {
+        image.colourspace = cs.parse().map_err(|e| {
+            decode_error(format!("attribute `{COLOURSPACE_ATTRIBUTE}`: {e}"))
+        })?;
+    }
+    check_finite(path, &image.pixels)?;
+    Ok(image)
+}
+
+/// Writes `image` as an OpenEXR file (RGB, ZIP compression), atomically, with
+/// `image.attributes` as string attributes, the colourspace recorded as
+/// `luxcheck:colourspace` and as the standard `chromaticities` attribute.
+///
+/// [`ExrSample::Half`] fails (writing nothing) when a finite value lies beyond the
+/// half-float range (|v| > 65504) rather than storing infinity. Non-finite pixels are
+/// refused too.
+pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), ImageError> {
+    check_finite(path, &image.pixels)?;
+    exr::write_exr(path, image, sample)
+}
+
+/// Reads as many bytes as fit into `buf` (fewer at end of file); returns how many.
+fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut filled = 0;
+    while filled < buf.len() {
+        match reader.read(&mut buf[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(filled)
+}
+
+/// Fails with [`ImageError::NonFinite`] (count and first position in row-major order)
+/// when any value is NaN or infinite.
+pub fn check_finite(path: &Path, pixels: &Array3<f32>) -> Result<(), ImageError> {
+    use rayon::prelude::*;
+    let values = match pixels.as_slice() {
+        Some(s) => std::borrow::Cow::Borrowed(s),
+        None => std::borrow::Cow::Owned(pixels.iter().copied().collect::<Vec<_>>()),
+    };
+    let count = values.par_iter().filter(|v| !v.is_finite()).count();
+    if count == 0 {
+        return Ok(());
+    }
+    let index = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    let (_, width, channels) = pixels.dim();
+    Err(ImageError::NonFinite {
+        path: path.to_path_buf(),
+        count,
+        row: index / (width * channels),
+        column: (index / channels) % width,
+        channel: index % channels,
+        value: values[index],
     })
 }
 
-/// Writes `image` as an OpenEXR file (ZIP compression), atomically, with
-/// `image.attributes` as string attributes and the colourspace recorded as `luxcheck:colourspace`.
-pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), ImageError> {
-    let _ = (image, sample);
-    Err(ImageError::UnsupportedFormat {
-        path: path.to_path_buf(),
-        reason: "EXR writing is not implemented yet".into(),
+/// Runs a decoder that may panic on malformed input (as raw and image decoders do), turning
+/// a panic into `Err(message)`. While any such call runs, panic messages are not printed
+/// (a process-wide hook, installed once, stays quiet while a call is in progress on any
+/// thread), so users see one clear error instead of a backtrace.
+pub fn contain_decoder_panics<T>(decode: impl FnOnce() -> T) -> Result<T, String> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Once;
+    static QUIET: AtomicUsize = AtomicUsize::new(0);
+    static INSTALL: Once = Once::new();
+    INSTALL.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if QUIET.load(Ordering::SeqCst) == 0 {
+                previous(info);
+            }
+        }));
+    });
+    QUIET.fetch_add(1, Ordering::SeqCst);
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(decode));
+    QUIET.fetch_sub(1, Ordering::SeqCst);
+    result.map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "the decoder panicked".into())
     })
 }

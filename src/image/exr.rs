@@ -1,0 +1,450 @@
+//! OpenEXR reading and writing through the `exr` crate.
+//!
+//! Reading: scanline or tiled files, mip/rip-mapped ones at their largest level, half,
+//! float or u32 samples, every compression the crate decodes (none, RLE, ZIPS, ZIP, PIZ,
+//! PXR24, B44, B44A, DWAA, DWAB). The first layer holding R, G and B channels (or a lone
+//! Y channel, expanded to grey) is read; alpha and other channels are ignored. String
+//! attributes are kept in [`Image::attributes`]. Writing: one RGB layer, scanlines, ZIP
+//! (16-line blocks), float or half samples.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use ::exr::error::Error as ExrError;
+use ::exr::math::Vec2;
+use ::exr::meta::attribute::{AttributeValue, Compression, IntegerBounds, LineOrder, Text};
+use ::exr::meta::header::{ImageAttributes, LayerAttributes};
+use ::exr::meta::MetaData;
+use ::exr::prelude::traits::*;
+use ::exr::prelude::f16;
+use ::exr::image::Layer;
+use ::exr::image::{AnyChannels, Blocks, Encoding, FlatSamples, SpecificChannels};
+use ::exr::meta::attribute::Chromaticities;
+use ndarray::Array3;
+
+use super::{contain_decoder_panics, Image, ImageError, CHANNELS_ATTRIBUTE, COLOURSPACE_ATTRIBUTE, ExrSample};
+use crate::photometry::Colourspace;
+
+/// OpenEXR's own name of a compression (as `exrheader` prints it).
+pub fn compression_name(compression: Compression) -> &'static str {
+    match compression {
+        Compression::Uncompressed => "NONE",
+        Compression::RLE => "RLE",
+        Compression::ZIP1 => "ZIPS",
+        Compression::ZIP16 => "ZIP",
+        Compression::PIZ => "PIZ",
+        Compression::PXR24 => "PXR24",
+        Compression::B44 => "B44",
+        Compression::B44A => "B44A",
+        Compression::DWAA(_) => "DWAA",
+        Compression::DWAB(_) => "DWAB",
+        Compression::HTJ2K32 => "HTJ2K32",
+        Compression::HTJ2K256 => "HTJ2K256",
+    }
+}
+
+/// Whether the `exr` crate decodes this compression.
+fn decodable(compression: Compression) -> bool {
+    !matches!(compression, Compression::HTJ2K32 | Compression::HTJ2K256)
+}
+
+/// The channels luxcheck takes from a layer: indices of R, G, B, or of a lone Y.
+#[derive(Debug, Clone, PartialEq)]
+enum ChannelChoice {
+    Rgb { prefix: String, indices: [usize; 3] },
+    Luminance { prefix: String, index: usize },
+}
+
+/// Splits `"diffuse.R"` into (`"diffuse."`, `"R"`); names without a dot have prefix "".
+fn split_channel_name(name: &str) -> (&str, &str) {
+    match name.rfind('.') {
+        Some(dot) => (&name[..=dot], &name[dot + 1..]),
+        None => ("", name),
+    }
+}
+
+/// Finds R, G, B (or Y) among `names`, preferring un-prefixed channels, then prefixes in
+/// the order they appear.
+fn choose_channels(names: &[String]) -> Option<ChannelChoice> {
+    let mut prefixes: Vec<&str> = vec![""];
+    for name in names {
+        let (prefix, _) = split_channel_name(name);
+        if !prefixes.contains(&prefix) {
+            prefixes.push(prefix);
+        }
+    }
+    let find = |prefix: &str, channel: &str| {
+        names.iter().position(|n| {
+            let (p, c) = split_channel_name(n);
+            p == prefix && c.eq_ignore_ascii_case(channel)
+        })
+    };
+    for prefix in &prefixes {
+        if let (Some(r), Some(g), Some(b)) = (find(prefix, "R"), find(prefix, "G"), find(prefix, "B")) {
+            return Some(ChannelChoice::Rgb {
+                prefix: prefix.to_string(),
+                indices: [r, g, b],
+            });
+        }
+    }
+    for prefix in &prefixes {
+        if let Some(y) = find(prefix, "Y") {
+            return Some(ChannelChoice::Luminance {
+                prefix: prefix.to_string(),
+                index: y,
+            });
+        }
+    }
+    None
+}
+
+fn text_to_string(text: &Text) -> String {
+    String::from_utf8_lossy(text.as_slice()).into_owned()
+}
+
+/// Text attribute from a string; EXR strings are bytes, so UTF-8 is stored as is.
+fn string_to_text(s: &str) -> Text {
+    Text::from_slice_unchecked(s.as_bytes())
+}
+
+fn map_exr_error(path: &Path, compression: Option<Compression>, error: ExrError) -> ImageError {
+    match error {
+        ExrError::NotSupported(message) => match compression {
+            Some(c) if !decodable(c) || message.contains("compression") => ImageError::UnsupportedCompression {
+                path: path.to_path_buf(),
+                compression: compression_name(c).to_string(),
+            },
+            _ => ImageError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                reason: format!("OpenEXR feature not supported: {message}"),
+            },
+        },
+        ExrError::Invalid(message) => ImageError::Decode {
+            path: path.to_path_buf(),
+            message: format!("invalid or truncated OpenEXR file: {message}"),
+        },
+        ExrError::Io(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => ImageError::Decode {
+            path: path.to_path_buf(),
+            message: "truncated OpenEXR file (unexpected end of file)".into(),
+        },
+        ExrError::Io(source) => ImageError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        ExrError::Aborted => ImageError::Decode {
+            path: path.to_path_buf(),
+            message: "reading was aborted".into(),
+        },
+    }
+}
+
+fn panic_error(path: &Path, message: String) -> ImageError {
+    ImageError::Decode {
+        path: path.to_path_buf(),
+        message: format!("malformed OpenEXR file (the decoder failed: {message})"),
+    }
+}
+
+/// The known colourspace whose primaries and whitepoint match an EXR `chromaticities`
+/// attribute (to 1e-4, the attribute is f32), preferring sRGB over BT.709.
+fn colourspace_of_chromaticities(ch: &Chromaticities) -> Option<Colourspace> {
+    let stored = [ch.red, ch.green, ch.blue, ch.white].map(|v| [v.x() as f64, v.y() as f64]);
+    Colourspace::ALL.into_iter().find(|cs| {
+        let p = cs.primaries();
+        let expected = [p[0], p[1], p[2], cs.whitepoint()];
+        stored
+            .iter()
+            .zip(&expected)
+            .all(|(a, b)| (a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4)
+    })
+}
+
+fn chromaticities_of(cs: Colourspace) -> Chromaticities {
+    let p = cs.primaries();
+    let w = cs.whitepoint();
+    let v = |xy: [f64; 2]| Vec2(xy[0] as f32, xy[1] as f32);
+    Chromaticities {
+        red: v(p[0]),
+        green: v(p[1]),
+        blue: v(p[2]),
+        white: v(w),
+    }
+}
+
+fn samples_as_f32(samples: &FlatSamples) -> Vec<f32> {
+    match samples {
+        FlatSamples::F16(v) => v.iter().map(|s| s.to_f32()).collect(),
+        FlatSamples::F32(v) => v.clone(),
+        FlatSamples::U32(v) => v.iter().map(|&s| s as f32).collect(),
+    }
+}
+
+/// Reads the largest level of the first RGB(A)/Y layer of an OpenEXR file.
+pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
+    // Inspect the headers first: choose the layer and refuse compressions the crate cannot decode.
+    let meta = contain_decoder_panics(|| MetaData::read_from_file(path, false))
+        .map_err(|m| panic_error(path, m))?
+        .map_err(|e| map_exr_error(path, None, e))?;
+    let mut chosen = None;
+    for (layer_index, header) in meta.headers.iter().enumerate() {
+        let names: Vec<String> = header.channels.list.iter().map(|c| text_to_string(&c.name)).collect();
+        if let Some(choice) = choose_channels(&names) {
+            chosen = Some((layer_index, choice, header.compression));
+            break;
+        }
+    }
+    let Some((layer_index, choice, compression)) = chosen else {
+        let names: Vec<String> = meta
+            .headers
+            .iter()
+            .flat_map(|h| h.channels.list.iter().map(|c| text_to_string(&c.name)))
+            .collect();
+        return Err(ImageError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: format!(
+                "no layer has R, G and B channels or a Y channel (channels: {})",
+                names.join(", ")
+            ),
+        });
+    };
+    if !decodable(compression) {
+        return Err(ImageError::UnsupportedCompression {
+            path: path.to_path_buf(),
+            compression: compression_name(compression).to_string(),
+        });
+    }
+    if meta.headers[layer_index].deep {
+        return Err(ImageError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: "deep-data OpenEXR files are not supported".into(),
+        });
+    }
+
+    let exr_image = contain_decoder_panics(|| {
+        read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .all_layers()
+            .all_attributes()
+            .pedantic()
+            .from_file(path)
+    })
+    .map_err(|m| panic_error(path, m))?
+    .map_err(|e| map_exr_error(path, Some(compression), e))?;
+
+    let layer = exr_image.layer_data.get(layer_index).ok_or_else(|| ImageError::Decode {
+        path: path.to_path_buf(),
+        message: format!("layer {layer_index} announced in the header is missing"),
+    })?;
+    let (width, height) = (layer.size.x(), layer.size.y());
+    let channels: &AnyChannels<FlatSamples> = &layer.channel_data;
+    let (indices, prefix) = match &choice {
+        ChannelChoice::Rgb { prefix, indices } => (indices.to_vec(), prefix.clone()),
+        ChannelChoice::Luminance { prefix, index } => (vec![*index], prefix.clone()),
+    };
+    // Channel order in the decoded layer is the header's (sorted) order, so indices carry over;
+    // check by name anyway.
+    let header_names: Vec<String> = meta.headers[layer_index]
+        .channels
+        .list
+        .iter()
+        .map(|c| text_to_string(&c.name))
+        .collect();
+    let mut planes = Vec::with_capacity(3);
+    for &i in &indices {
+        let wanted = &header_names[i];
+        let channel = channels
+            .list
+            .iter()
+            .find(|c| text_to_string(&c.name) == *wanted)
+            .ok_or_else(|| ImageError::Decode {
+                path: path.to_path_buf(),
+                message: format!("channel `{wanted}` announced in the header is missing"),
+            })?;
+        if channel.sampling != Vec2(1, 1) {
+            return Err(ImageError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "channel `{wanted}` is subsampled ({}×{}); only full-resolution channels are read",
+                    channel.sampling.x(),
+                    channel.sampling.y()
+                ),
+            });
+        }
+        let plane = samples_as_f32(&channel.sample_data);
+        if plane.len() != width * height {
+            return Err(ImageError::Decode {
+                path: path.to_path_buf(),
+                message: format!("channel `{wanted}` holds {} samples, expected {width}×{height}", plane.len()),
+            });
+        }
+        planes.push(plane);
+    }
+    let mut interleaved = vec![0f32; width * height * 3];
+    for (p, px) in interleaved.chunks_exact_mut(3).enumerate() {
+        if planes.len() == 3 {
+            px.copy_from_slice(&[planes[0][p], planes[1][p], planes[2][p]]);
+        } else {
+            px.fill(planes[0][p]);
+        }
+    }
+    let pixels = Array3::from_shape_vec((height, width, 3), interleaved).map_err(|e| ImageError::Decode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+
+    let mut attributes = BTreeMap::new();
+    let shared = &exr_image.attributes;
+    let own = &layer.attributes;
+    for (name, value) in shared.other.iter().chain(own.other.iter()) {
+        if let AttributeValue::Text(text) = value {
+            attributes.insert(text_to_string(name), text_to_string(text));
+        }
+    }
+    for (name, value) in [("owner", &own.owner), ("comments", &own.comments), ("capDate", &own.capture_date)] {
+        if let Some(text) = value {
+            attributes.insert(name.to_string(), text_to_string(text));
+        }
+    }
+    let layer_label = own.layer_name.as_ref().map(text_to_string).unwrap_or_default();
+    let channel_label = match &choice {
+        ChannelChoice::Rgb { .. } => format!("{prefix}R,{prefix}G,{prefix}B"),
+        ChannelChoice::Luminance { .. } => format!("{prefix}Y (as grey)"),
+    };
+    attributes.insert(
+        CHANNELS_ATTRIBUTE.to_string(),
+        if layer_label.is_empty() {
+            format!("layer {layer_index}: {channel_label}")
+        } else {
+            format!("layer {layer_index} `{layer_label}`: {channel_label}")
+        },
+    );
+    let colourspace = shared
+        .chromaticities
+        .as_ref()
+        .and_then(colourspace_of_chromaticities)
+        .unwrap_or_default();
+    // `read_image` applies `luxcheck:colourspace` when present.
+    Ok(Image {
+        pixels,
+        colourspace,
+        attributes,
+    })
+}
+
+/// Writes one RGB layer (ZIP, scanlines) atomically; see [`super::write_exr`].
+pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), ImageError> {
+    let (height, width, channels) = image.pixels.dim();
+    if channels != 3 || width == 0 || height == 0 {
+        return Err(ImageError::Unrepresentable {
+            path: path.to_path_buf(),
+            message: format!("expected a non-empty RGB image, got {width}×{height}×{channels}"),
+        });
+    }
+    if sample == ExrSample::Half {
+        let max_half = f16::MAX.to_f32();
+        let over: Vec<f32> = image.pixels.iter().copied().filter(|v| v.abs() > max_half).collect();
+        if !over.is_empty() {
+            let largest = over.iter().fold(0f32, |m, v| m.max(v.abs()));
+            return Err(ImageError::Unrepresentable {
+                path: path.to_path_buf(),
+                message: format!(
+                    "{} value(s) exceed the half-float range ±{max_half} (largest {largest}); write float samples instead",
+                    over.len()
+                ),
+            });
+        }
+    }
+    let pixels = image.pixels.as_standard_layout();
+    let flat = pixels.as_slice().expect("standard layout is contiguous");
+    let at = move |pos: Vec2<usize>, c: usize| flat[(pos.y() * width + pos.x()) * 3 + c];
+
+    let mut layer_attributes = LayerAttributes::default();
+    for (key, value) in &image.attributes {
+        layer_attributes
+            .other
+            .insert(string_to_text(key), AttributeValue::Text(string_to_text(value)));
+    }
+    layer_attributes.other.insert(
+        string_to_text(COLOURSPACE_ATTRIBUTE),
+        AttributeValue::Text(string_to_text(image.colourspace.name())),
+    );
+    let mut image_attributes = ImageAttributes::new(IntegerBounds::from_dimensions((width, height)));
+    image_attributes.chromaticities = Some(chromaticities_of(image.colourspace));
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
+
+    let result = crate::util::atomic_write(path, |w| {
+        let written = match sample {
+            ExrSample::Float => {
+                let channels = SpecificChannels::rgb(|pos: Vec2<usize>| (at(pos, 0), at(pos, 1), at(pos, 2)));
+                let layer = Layer::new((width, height), layer_attributes.clone(), encoding.clone(), channels);
+                ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
+            }
+            ExrSample::Half => {
+                let h = |v: f32| f16::from_f32(v);
+                let channels =
+                    SpecificChannels::rgb(|pos: Vec2<usize>| (h(at(pos, 0)), h(at(pos, 1)), h(at(pos, 2))));
+                let layer = Layer::new((width, height), layer_attributes.clone(), encoding.clone(), channels);
+                ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
+            }
+        };
+        written.map_err(|e| match e {
+            ExrError::Io(io) => io,
+            other => std::io::Error::other(other.to_string()),
+        })
+    });
+    result.map_err(|source| ImageError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(list: &[&str]) -> Vec<String> {
+        list.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn prefers_unprefixed_rgb_then_first_prefixed_group_then_y() {
+        assert_eq!(
+            choose_channels(&names(&["A", "B", "G", "R"])),
+            Some(ChannelChoice::Rgb {
+                prefix: String::new(),
+                indices: [3, 2, 1]
+            })
+        );
+        assert_eq!(
+            choose_channels(&names(&["diffuse.B", "diffuse.G", "diffuse.R", "Z"])),
+            Some(ChannelChoice::Rgb {
+                prefix: "diffuse.".into(),
+                indices: [2, 1, 0]
+            })
+        );
+        assert_eq!(
+            choose_channels(&names(&["BY", "RY", "Y"])),
+            Some(ChannelChoice::Luminance {
+                prefix: String::new(),
+                index: 2
+            })
+        );
+        assert_eq!(choose_channels(&names(&["Z", "A"])), None);
+    }
+
+    #[test]
+    fn chromaticities_round_trip_to_the_same_colourspace() {
+        for cs in Colourspace::ALL {
+            let found = colourspace_of_chromaticities(&chromaticities_of(cs)).unwrap();
+            // sRGB and BT.709 share primaries and whitepoint: either name is the same space.
+            assert_eq!(found.primaries(), cs.primaries());
+            assert_eq!(found.whitepoint(), cs.whitepoint());
+        }
+    }
+}

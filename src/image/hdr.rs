@@ -1,0 +1,55 @@
+//! Radiance RGBE (`.hdr`, `.pic`) reading through the `image` crate (RLE and flat
+//! scanlines). Each pixel decodes as `m · 2^(e − 136)` (no half-step offset), which is
+//! exact in f32 and matches what colour-science/imageio read.
+
+use std::io::BufReader;
+use std::path::Path;
+
+use image::codecs::hdr::HdrDecoder;
+use image::ImageDecoder;
+use ndarray::Array3;
+
+use super::{contain_decoder_panics, Image, ImageError};
+use crate::photometry::Colourspace;
+
+/// Reads a Radiance RGBE file as linear RGB (values as stored; a header `EXPOSURE=` is
+/// recorded in the attributes, not applied).
+pub fn read_radiance(path: &Path) -> Result<Image, ImageError> {
+    let file = std::fs::File::open(path).map_err(|source| ImageError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let decode_error = |message: String| ImageError::Decode {
+        path: path.to_path_buf(),
+        message: format!("invalid or truncated Radiance .hdr file: {message}"),
+    };
+    let decoded = contain_decoder_panics(|| -> Result<_, image::ImageError> {
+        let decoder = HdrDecoder::new(BufReader::new(file))?;
+        let meta = decoder.metadata();
+        let (width, height) = decoder.dimensions();
+        let mut bytes = vec![0u8; decoder.total_bytes() as usize];
+        decoder.read_image(&mut bytes)?;
+        Ok((meta, width as usize, height as usize, bytes))
+    })
+    .map_err(decode_error)?
+    .map_err(|e| decode_error(e.to_string()))?;
+    let (meta, width, height, bytes) = decoded;
+    if width == 0 || height == 0 {
+        return Err(decode_error(format!("the image is empty ({width}×{height})")));
+    }
+    let values: Vec<f32> = bytes
+        .chunks_exact(4)
+        .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    let pixels = Array3::from_shape_vec((height, width, 3), values).map_err(|e| decode_error(e.to_string()))?;
+    let mut image = Image::new(pixels, Colourspace::Srgb);
+    if meta.exposure.is_some_and(|e| e != 1.0) {
+        image
+            .attributes
+            .insert("radiance:EXPOSURE".into(), format!("{}", meta.exposure.unwrap_or(1.0)));
+    }
+    for (key, value) in meta.custom_attributes {
+        image.attributes.insert(format!("radiance:{key}"), value);
+    }
+    Ok(image)
+}
