@@ -26,6 +26,12 @@ use std::f64::consts::PI;
 
 use super::PhotometryError;
 
+/// A pixel sample the integrators accept: `f32` (images) or `f64` (exact test inputs);
+/// every sample is widened to f64 before it is accumulated.
+pub trait Sample: Copy + Send + Sync + Into<f64> {}
+impl Sample for f32 {}
+impl Sample for f64 {}
+
 /// A named upper-hemisphere illuminance integrator (a registry in the colour-science sense).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -151,14 +157,14 @@ pub fn pixel_centre_row_weights(height: usize, width: usize) -> Vec<f64> {
 /// Sum of each channel over one row of interleaved RGB f32 pixels, accumulated in f64.
 ///
 /// Eight independent accumulators per channel let the compiler vectorise the loop.
-fn row_channel_sums(row: &[f32]) -> [f64; 3] {
+fn row_channel_sums<T: Sample>(row: &[T]) -> [f64; 3] {
     const LANES: usize = 8;
     let mut acc = [0.0f64; 3 * LANES];
     let chunks = row.chunks_exact(3 * LANES);
     let tail = chunks.remainder();
     for chunk in chunks {
         for (a, &v) in acc.iter_mut().zip(chunk) {
-            *a += v as f64;
+            *a += v.into();
         }
     }
     let mut sums = [0.0f64; 3];
@@ -166,7 +172,7 @@ fn row_channel_sums(row: &[f32]) -> [f64; 3] {
         sums[i % 3] += a;
     }
     for (i, &v) in tail.iter().enumerate() {
-        sums[i % 3] += v as f64;
+        sums[i % 3] += v.into();
     }
     sums
 }
@@ -175,7 +181,7 @@ fn row_channel_sums(row: &[f32]) -> [f64; 3] {
 ///
 /// Rows are summed in parallel and returned in order, so the result does not depend on
 /// the number of threads.
-pub fn row_luminance_sums(rgb: ArrayView3<'_, f32>, weights: [f64; 3], row_weights: &[f64]) -> Vec<f64> {
+pub fn row_luminance_sums<T: Sample>(rgb: ArrayView3<'_, T>, weights: [f64; 3], row_weights: &[f64]) -> Vec<f64> {
     rgb.axis_iter(Axis(0))
         .into_par_iter()
         .zip(row_weights.par_iter())
@@ -189,7 +195,7 @@ pub fn row_luminance_sums(rgb: ArrayView3<'_, f32>, weights: [f64; 3], row_weigh
                     let mut s = [0.0f64; 3];
                     for px in row.axis_iter(Axis(0)) {
                         for c in 0..3 {
-                            s[c] += px[c] as f64;
+                            s[c] += px[c].into();
                         }
                     }
                     s
@@ -216,8 +222,8 @@ pub fn row_luminance_sums(rgb: ArrayView3<'_, f32>, weights: [f64; 3], row_weigh
 /// let e = upper_hemisphere_illuminance(ones.view(), w, IlluminanceMethod::Exact).unwrap();
 /// assert!((e / std::f64::consts::PI - 1.0).abs() < 1e-12);
 /// ```
-pub fn upper_hemisphere_illuminance(
-    rgb: ArrayView3<'_, f32>,
+pub fn upper_hemisphere_illuminance<T: Sample>(
+    rgb: ArrayView3<'_, T>,
     weights: [f64; 3],
     method: IlluminanceMethod,
 ) -> Result<f64, PhotometryError> {
@@ -245,14 +251,14 @@ pub fn upper_hemisphere_illuminance(
 }
 
 /// The first NaN/infinite pixel in rows with non-zero weight, if any.
-fn first_non_finite(rgb: ArrayView3<'_, f32>, row_weights: &[f64]) -> Option<PhotometryError> {
+fn first_non_finite<T: Sample>(rgb: ArrayView3<'_, T>, row_weights: &[f64]) -> Option<PhotometryError> {
     rgb.indexed_iter()
-        .find(|((r, _, _), v)| row_weights[*r] != 0.0 && !v.is_finite())
+        .find(|((r, _, _), v)| row_weights[*r] != 0.0 && !(**v).into().is_finite())
         .map(|((row, column, channel), &value)| PhotometryError::NonFinitePixel {
             row,
             column,
             channel,
-            value,
+            value: value.into() as f32,
         })
 }
 
@@ -282,8 +288,8 @@ pub struct Calibration {
 ///                           IlluminanceMethod::Lagarde2016, 500.0).unwrap();
 /// assert!((c.scale / 233.99125060206092 - 1.0).abs() < 1e-12);
 /// ```
-pub fn calibration_scale(
-    rgb: ArrayView3<'_, f32>,
+pub fn calibration_scale<T: Sample>(
+    rgb: ArrayView3<'_, T>,
     weights: [f64; 3],
     method: IlluminanceMethod,
     lux: f64,
