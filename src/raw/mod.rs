@@ -2,13 +2,16 @@
 //! demosaic, DNG writing; LDR frames (JPEG/PNG/TIFF) linearised by a curve or response.
 //!
 //! - [`exif`]: exposure metadata from EXIF with exact rationals (`read_exif_exposure`).
+//! - [`dng`]: DNG writer for simulated sensors (`write_dng`).
 //! - [`ldr`]: LDR frame linearisation (sRGB curve, gamma, hdrgen `.rsp`).
 
 use std::path::{Path, PathBuf};
 
+pub mod dng;
 pub mod exif;
 pub mod ldr;
 
+pub use dng::{write_dng, CfaPattern, DngFrame};
 pub use exif::{read_exif_exposure, ExifExposure, Rational};
 
 /// Errors reading, decoding or writing raw frames; each names the file.
