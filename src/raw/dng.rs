@@ -438,7 +438,9 @@ mod tests {
     fn rationals_for_matrices_are_close() {
         for v in [3.2409699419045226, -1.5373831775700939, 0.0556300796969936, -0.5] {
             let (n, d) = signed_rational(v);
-            assert!((n as f64 / d as f64 - v).abs() <= 0.5e-9, "{v}");
+            // Half a unit of the chosen denominator, and that denominator as fine as fits i32.
+            assert!((n as f64 / d as f64 - v).abs() <= 0.5 / d as f64 + 1e-17, "{v}");
+            assert!(d as f64 * v.abs() * 10.0 > i32::MAX as f64 || d == 1_000_000_000, "{v}: {d}");
         }
         let (n, d) = unsigned_rational(0.4567);
         assert_eq!((n, d), (456_700_000, 1_000_000_000));
