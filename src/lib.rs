@@ -10,6 +10,7 @@ pub mod bench;
 pub mod cli;
 pub mod compare;
 pub mod geometry;
+pub mod harness;
 pub mod image;
 pub mod manifest;
 pub mod merge;

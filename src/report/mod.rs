@@ -11,7 +11,7 @@ pub mod html;
 pub mod plots;
 pub mod summary;
 
-pub use summary::{RunSummary, SUMMARY_FILE, RESULTS_FILE, REPORT_FILE};
+pub use summary::{Counts, RunSummary, REPORT_FILE, RESULTS_FILE, SUMMARY_FILE};
 
 use serde::{Deserialize, Serialize};
 
@@ -132,4 +132,28 @@ impl ReportError {
     pub(crate) fn format(path: &std::path::Path, message: impl ToString) -> Self {
         Self::Format { path: path.to_path_buf(), message: message.to_string() }
     }
+}
+
+/// Writes a whole run folder: `results.csv`, `summary.json`, run-level plots (ratio by capture,
+/// tiers), the SVG font and `report.html`. Per-row plots must already be in `dir/plots/`.
+pub fn write_run_outputs(dir: &std::path::Path, summary: &RunSummary) -> Result<(), ReportError> {
+    let plots_dir = dir.join("plots");
+    std::fs::create_dir_all(&plots_dir).map_err(|e| ReportError::io(&plots_dir, e))?;
+    csv_out::write_results_csv(&dir.join(RESULTS_FILE), &summary.rows)?;
+    summary.write(&dir.join(SUMMARY_FILE))?;
+    plots::write_font(&plots_dir)?;
+    let points: Vec<(String, f64, f64, f64)> = summary
+        .rows
+        .iter()
+        .filter(|r| r.clipped_ratio.is_some())
+        .map(|r| {
+            let label = format!("{} f{} {}", r.capture_id, r.frame.unwrap_or(0), r.method.as_deref().unwrap_or(""));
+            (label, r.clipped_ratio.unwrap_or(f64::NAN), r.ci_low.unwrap_or(f64::NAN), r.ci_high.unwrap_or(f64::NAN))
+        })
+        .collect();
+    plots::render(&plots::RatioByCapture { points }, &plots_dir.join("run_ratio_by_capture"))?;
+    let mut counts: Vec<(String, usize)> = ["A", "B", "C", "fail"].iter().map(|t| (t.to_string(), summary.counts.tiers.get(*t).copied().unwrap_or(0))).collect();
+    counts.push(("error".into(), summary.counts.error));
+    plots::render(&plots::TierBars { counts }, &plots_dir.join("run_tiers"))?;
+    html::write_report(&dir.join(REPORT_FILE), dir, summary)
 }

@@ -1,0 +1,345 @@
+//! Checking one capture: calibrate, expose, view, compare, plot.
+
+use std::path::Path;
+use std::time::Instant;
+
+use ndarray::{Array2, ArrayView2, Axis, Zip};
+
+use super::{load_frame, thresholds as th, LoadedFrame, RunOptions};
+use crate::compare::{self, flags, Flag};
+use crate::geometry::{render_view, CameraModel, Projection, View};
+use crate::image::{read_image, Image};
+use crate::manifest::{Capture, FrameSpec};
+use crate::photometry::exposure::{image_distance, CameraExposure, ExposureConvention, LensParameters};
+use crate::photometry::hemisphere::upper_hemisphere_illuminance;
+use crate::photometry::IlluminanceMethod;
+use crate::report::{plots, ResultRow, VERDICT_FAIL, VERDICT_PASS};
+
+/// The HDRI of a capture with what every frame needs from it.
+struct Panorama {
+    image: Image,
+    luminance: Array2<f32>,
+    ev_lagarde2016: Result<f64, String>,
+    ev_exact: Result<f64, String>,
+    flags: Vec<Flag>,
+}
+
+impl Panorama {
+    fn illuminance(&self, method: IlluminanceMethod) -> Result<f64, String> {
+        match method {
+            IlluminanceMethod::Lagarde2016 => self.ev_lagarde2016.clone(),
+            IlluminanceMethod::Exact => self.ev_exact.clone(),
+            other => {
+                let w = self.image.colourspace.luminance_weights();
+                upper_hemisphere_illuminance(self.image.pixels.view(), w, other).map_err(|e| e.to_string())
+            }
+        }
+    }
+}
+
+/// Checks one capture; returns one row per frame × method, or failed rows with their errors.
+/// Never panics: a panic inside (a bug, or a decoder) becomes a failed row.
+pub fn check_capture(capture: &Capture, opts: &RunOptions) -> Vec<ResultRow> {
+    let start = Instant::now();
+    let manifest = capture.manifest.display().to_string();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check_capture_inner(capture, opts)));
+    let mut rows = match result {
+        Ok(Ok(rows)) => rows,
+        Ok(Err(e)) => vec![ResultRow::failed(&capture.spec.id, &manifest, e)],
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            vec![ResultRow::failed(&capture.spec.id, &manifest, format!("internal error while checking this capture (please report): {msg}"))]
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    for r in &mut rows {
+        r.seconds = seconds;
+    }
+    rows
+}
+
+fn load_panorama(capture: &Capture) -> Result<Panorama, String> {
+    let spec = &capture.spec;
+    let mut image = match (&spec.hdri, &spec.bracket) {
+        (Some(path), _) => read_image(path).map_err(|e| e.to_string())?,
+        (None, Some(_)) => return Err("bracket merging in manifests is not available yet: give `hdri`".into()),
+        (None, None) => return Err("capture has neither `hdri` nor `bracket`".into()),
+    };
+    image.colourspace = spec.colourspace;
+    let w = image.colourspace.luminance_weights();
+    let luminance = image.pixels.map_axis(Axis(2), |px| (w[0] * px[0] as f64 + w[1] * px[1] as f64 + w[2] * px[2] as f64) as f32);
+    let ev = |m| upper_hemisphere_illuminance(image.pixels.view(), w, m).map_err(|e| format!("{}: {e}", spec.hdri.as_ref().map(|p| p.display().to_string()).unwrap_or_default()));
+    let ev_lagarde2016 = ev(IlluminanceMethod::Lagarde2016);
+    let ev_exact = ev(IlluminanceMethod::Exact);
+    let (h, wd) = luminance.dim();
+    let mut flags = Vec::new();
+    flags.extend(flags::sun_unresolved(luminance.view(), &IlluminanceMethod::Exact.row_weights(h, wd), th::SUN_PIXELS, th::SUN_SHARE));
+    flags.extend(flags::clipped_hdri(image.pixels.view(), luminance.view(), th::PLATEAU_PIXELS, th::PLATEAU_CONTRAST));
+    Ok(Panorama { image, luminance, ev_lagarde2016, ev_exact, flags })
+}
+
+fn check_capture_inner(capture: &Capture, opts: &RunOptions) -> Result<Vec<ResultRow>, String> {
+    let spec = &capture.spec;
+    let pano = load_panorama(capture)?;
+    let manifest = capture.manifest.display().to_string();
+    let base = ResultRow {
+        capture_id: spec.id.clone(),
+        manifest: manifest.clone(),
+        hdri: spec.hdri.as_ref().map(|p| p.display().to_string()),
+        lux_measured: Some(spec.lux),
+        ev_lagarde2016: pano.ev_lagarde2016.as_ref().ok().copied(),
+        ev_exact: pano.ev_exact.as_ref().ok().copied(),
+        convention: Some(ExposureConvention::SaturationBasedSpeed.name().to_string()),
+        verdict: VERDICT_PASS.into(),
+        ..Default::default()
+    };
+    let mut rows = Vec::new();
+    for (index, frame) in spec.frames.iter().enumerate() {
+        let mut frame_base = base.clone();
+        frame_base.frame = Some(index);
+        frame_base.raw = Some(frame.raw.display().to_string());
+        frame_base.nd_stops = Some(frame.nd_stops);
+        match check_frame(capture, &pano, index, frame, &frame_base, opts) {
+            Ok(r) => rows.extend(r),
+            Err(e) => {
+                let mut failed = ResultRow::failed(&spec.id, &manifest, e);
+                failed.frame = Some(index);
+                failed.raw = frame_base.raw.clone();
+                failed.hdri = frame_base.hdri.clone();
+                failed.lux_measured = Some(spec.lux);
+                rows.push(failed);
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// The settings a frame is predicted with, and where each came from.
+struct FrameSetup {
+    exposure: CameraExposure,
+    camera: CameraModel,
+    sources: Vec<String>,
+    exif_missing: Vec<&'static str>,
+}
+
+fn setup_frame(frame: &FrameSpec, loaded: &LoadedFrame, key: &str) -> Result<FrameSetup, String> {
+    let mut sources = Vec::new();
+    let mut exif_missing = Vec::new();
+    let mut pick = |name: &'static str, manifest: Option<f64>, exif: Option<f64>| -> Result<f64, String> {
+        match (manifest, exif) {
+            (Some(v), e) => {
+                if e.is_none() {
+                    exif_missing.push(name);
+                }
+                sources.push(format!("{name}: manifest"));
+                Ok(v)
+            }
+            (None, Some(v)) => Ok(v),
+            (None, None) => Err(format!("{name} is not in the raw file's EXIF: give it in the manifest as `{key}.{name}`")),
+        }
+    };
+    let f_number = pick("f_number", frame.f_number, loaded.f_number)?;
+    let exposure_time = pick("exposure_time", frame.exposure_time, loaded.exposure_time)?;
+    let iso = pick("iso", frame.iso, loaded.iso)?;
+    let lens = &frame.lens;
+    let focal_length_mm = match (lens.focal_length_mm, loaded.focal_length_mm) {
+        (Some(f), _) => {
+            sources.push("focal length: manifest".into());
+            f
+        }
+        (None, Some(f)) => f,
+        (None, None) => return Err(format!("focal length is not in the raw file's EXIF: give `{key}.lens.focal_length_mm`")),
+    };
+    let (sensor_w, sensor_h) = match (lens.sensor_width_mm, lens.sensor_height_mm, &loaded.sensor_mm) {
+        (Some(w), Some(h), _) => {
+            sources.push("sensor: manifest".into());
+            (w, h)
+        }
+        (Some(w), None, _) => {
+            let (lh, lw) = loaded.luminance.dim();
+            sources.push("sensor: manifest width, height from aspect".into());
+            (w, w * lh as f64 / lw as f64)
+        }
+        (None, _, Some((w, h, how))) => {
+            sources.push(format!("sensor: {how}"));
+            (*w, *h)
+        }
+        (None, _, None) => return Err(format!("sensor size is not derivable from EXIF: give `{key}.lens.sensor_width_mm` and `sensor_height_mm`")),
+    };
+    let projection = match lens.projection.as_deref().unwrap_or("rectilinear") {
+        "equidistant" => Projection::Equidistant,
+        "equisolid" => Projection::Equisolid,
+        _ => Projection::Rectilinear,
+    };
+    let defaults = LensParameters::default();
+    let lens_params = LensParameters {
+        transmission: lens.transmission.unwrap_or(defaults.transmission),
+        vignetting: lens.vignetting.unwrap_or(defaults.vignetting),
+        off_axis_deg: lens.off_axis_deg.unwrap_or(defaults.off_axis_deg),
+    };
+    let focal_length = focal_length_mm / 1000.0;
+    let image_dist = match lens.image_distance_m {
+        Some(i) => i,
+        None => image_distance(focal_length, lens.focus_distance_m.unwrap_or(5.0)).map_err(|e| format!("{key}.lens: {e}"))?,
+    };
+    let exposure = CameraExposure { f_number, exposure_time, iso, focal_length, image_distance: image_dist, flare: 0.0, lens: lens_params };
+    exposure.validate().map_err(|e| format!("{key}: {e}"))?;
+    let (h, w) = loaded.luminance.dim();
+    let camera = CameraModel {
+        projection,
+        focal_length_mm,
+        sensor_width_mm: sensor_w,
+        sensor_height_mm: sensor_h,
+        width: w,
+        height: h,
+        view: View::new(frame.view.yaw_deg, frame.view.pitch_deg, frame.view.roll_deg),
+    };
+    camera.validate().map_err(|e| format!("{key}: {e}"))?;
+    Ok(FrameSetup { exposure, camera, sources, exif_missing })
+}
+
+fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSpec, base: &ResultRow, opts: &RunOptions) -> Result<Vec<ResultRow>, String> {
+    let key = format!("capture.frames[{index}]");
+    let loaded = load_frame(&frame.raw)?;
+    let setup = setup_frame(frame, &loaded, &key)?;
+    let (view, valid) = render_view(&pano.image, &setup.camera);
+    let w = pano.image.colourspace.luminance_weights();
+    let view_luminance = view.pixels.map_axis(Axis(2), |px| w[0] * px[0] as f64 + w[1] * px[1] as f64 + w[2] * px[2] as f64);
+    let gain = setup.exposure.luminance_gain() * 2f64.powf(-frame.nd_stops);
+    let offset = setup.exposure.flare_offset();
+
+    let mut frame_flags: Vec<Flag> = pano.flags.clone();
+    frame_flags.extend(flags::lens_defaults_used(frame.lens.transmission, frame.lens.vignetting, frame.lens.off_axis_deg));
+    frame_flags.extend(flags::exif_missing(&setup.exif_missing));
+    frame_flags.extend(flags::white_level_guessed(loaded.white_level_guessed, loaded.white_level));
+
+    let mut rows = Vec::new();
+    let mut plot_files: Vec<String> = Vec::new();
+    for (mi, &method) in opts.methods.iter().enumerate() {
+        let mut row = base.clone();
+        row.method = Some(method.name().to_string());
+        row.f_number = Some(setup.exposure.f_number);
+        row.exposure_time = Some(setup.exposure.exposure_time);
+        row.iso = Some(setup.exposure.iso);
+        row.q = Some(setup.exposure.q());
+        row.sources = (!setup.sources.is_empty()).then(|| setup.sources.join("; "));
+        let e_v = match pano.illuminance(method) {
+            Ok(e) if e > 0.0 => e,
+            Ok(e) => {
+                row.verdict = crate::report::VERDICT_ERROR.into();
+                row.error = Some(format!("HDRI upper-hemisphere illuminance is {e} by `{}`: cannot calibrate", method.name()));
+                rows.push(row);
+                continue;
+            }
+            Err(e) => {
+                row.verdict = crate::report::VERDICT_ERROR.into();
+                row.error = Some(e);
+                rows.push(row);
+                continue;
+            }
+        };
+        let scale = capture.spec.lux / e_v;
+        row.scale = Some(scale);
+        let k = gain * scale;
+        let pred = view_luminance.mapv(|l| k * l + offset);
+        let metrics = compare::compare_frames(pred.view(), loaded.luminance.view(), valid.view(), loaded.saturated.view(), &opts.compare).map_err(|e| format!("{}: {e}", frame.raw.display()))?;
+        let ratio_map = compare::metrics::log2_ratio_map(pred.view(), loaded.luminance.view(), valid.view(), loaded.saturated.view(), opts.compare.noise_floor);
+        let mut fl = frame_flags.clone();
+        fl.extend(flags::nd_flat_field(ratio_map.view(), frame.nd_stops, th::RADIAL_CHANGE, th::RADIAL_T));
+        fl.extend(flags::meter_precision(metrics.clipped_ratio, capture.spec.meter_class));
+        fl.extend(misalignment(pred.view(), loaded.luminance.view(), valid.view(), loaded.saturated.view(), opts.compare.noise_floor));
+        fl.sort_by_key(|f| f.kind);
+        fl.dedup_by_key(|f| f.kind);
+        let tier = metrics.tier();
+        row.clipped_ratio = Some(metrics.clipped_ratio);
+        row.log2_mean = Some(metrics.log2_mean);
+        row.log2_median = Some(metrics.log2_median);
+        row.log2_mad = Some(metrics.log2_mad);
+        row.log2_p05 = Some(metrics.log2_p05);
+        row.log2_p95 = Some(metrics.log2_p95);
+        row.ci_low = Some(metrics.ci_low);
+        row.ci_high = Some(metrics.ci_high);
+        row.frac_sat_pred = Some(metrics.frac_sat_pred);
+        row.frac_sat_raw = Some(metrics.frac_sat_raw);
+        row.tier = Some(tier.name().to_string());
+        row.verdict = if tier <= opts.require_tier { VERDICT_PASS } else { VERDICT_FAIL }.to_string();
+        row.flags = fl;
+        if opts.plots && mi == 0 {
+            plot_files = write_frame_plots(opts, &capture.spec.id, index, method, &pred, &loaded.luminance, &valid, &ratio_map).map_err(|e| e.to_string())?;
+        }
+        row.plots = plot_files.clone();
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// `misaligned` on log2 luminance maps downsampled to ≤ 160 px wide (box means of the
+/// comparable pixels).
+fn misalignment(pred: ArrayView2<'_, f64>, raw: ArrayView2<'_, f64>, valid: ArrayView2<'_, bool>, sat: ArrayView2<'_, bool>, floor: f64) -> Option<Flag> {
+    let (h, w) = raw.dim();
+    let f = w.div_ceil(th::SHIFT_WIDTH).max(1);
+    let (dh, dw) = (h / f, w / f);
+    if dh < 8 || dw < 8 {
+        return None;
+    }
+    let down = |img: ArrayView2<'_, f64>| {
+        Array2::from_shape_fn((dh, dw), |(y, x)| {
+            let (mut s, mut n) = (0.0, 0usize);
+            for yy in y * f..(y + 1) * f {
+                for xx in x * f..(x + 1) * f {
+                    let (p, r) = (pred[(yy, xx)], raw[(yy, xx)]);
+                    if valid[(yy, xx)] && !sat[(yy, xx)] && p < 1.0 && p > floor && r > floor {
+                        s += img[(yy, xx)];
+                        n += 1;
+                    }
+                }
+            }
+            if n == f * f {
+                (s / n as f64).log2()
+            } else {
+                f64::NAN
+            }
+        })
+    };
+    let (lp, lr) = (down(pred), down(raw));
+    flags::misaligned(lp.view(), lr.view(), th::SHIFT_MAX, th::SHIFT_GAIN, f as f64)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_frame_plots(
+    opts: &RunOptions,
+    capture_id: &str,
+    frame: usize,
+    method: IlluminanceMethod,
+    pred: &Array2<f64>,
+    raw: &Array2<f64>,
+    valid: &Array2<bool>,
+    ratio_map: &Array2<f64>,
+) -> Result<Vec<String>, crate::report::ReportError> {
+    let dir = opts.out_dir.join("plots");
+    std::fs::create_dir_all(&dir).map_err(|e| crate::report::ReportError::Io { path: dir.clone(), source: e })?;
+    let safe: String = capture_id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let stem = |what: &str| dir.join(format!("{safe}_f{frame}_{what}"));
+    let mut files = Vec::new();
+    files.extend(plots::side_by_side(&stem("pred_vs_raw"), pred.view(), raw.view(), valid.view())?);
+    let title = format!("{capture_id} frame {frame}: log2(pred/raw), {}", method.name());
+    files.extend(plots::render(&plots::RatioHeatMap::new(ratio_map.view(), title.clone()), &stem("ratio_map"))?);
+    files.extend(plots::render(&plots::Log2Histogram::new(ratio_map.view(), title), &stem("log2_hist"))?);
+    Ok(files.iter().map(|p| relative_to(p, &opts.out_dir)).collect())
+}
+
+fn relative_to(p: &Path, base: &Path) -> String {
+    p.strip_prefix(base).unwrap_or(p).to_string_lossy().replace('\\', "/")
+}
+
+/// Luminance mask helper kept for the model-selection stage: pixels where both frames are
+/// unclipped and above the noise floor.
+pub fn comparable_mask(pred: ArrayView2<'_, f64>, raw: ArrayView2<'_, f64>, valid: ArrayView2<'_, bool>, sat: ArrayView2<'_, bool>, floor: f64) -> Array2<bool> {
+    let mut m = Array2::from_elem(raw.dim(), false);
+    Zip::from(&mut m).and(pred).and(raw).and(valid).and(sat).for_each(|o, &p, &r, &v, &s| *o = v && !s && p < 1.0 && r < 1.0 && p > floor && r > floor);
+    m
+}

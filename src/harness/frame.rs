@@ -1,0 +1,86 @@
+//! Loading a raw frame for comparison: the only place the harness touches the raw module.
+
+use std::path::Path;
+
+use ndarray::{Array2, Axis};
+
+use crate::photometry::Colourspace;
+
+/// A raw frame developed to luminance in saturation units (1.0 = white level), with what the
+/// file said about its exposure.
+#[derive(Debug, Clone)]
+pub struct LoadedFrame {
+    /// Luminance (sRGB weights of the developed linear RGB), 1.0 = white level.
+    pub luminance: Array2<f64>,
+    /// Pixels where any CFA site reached the white level.
+    pub saturated: Array2<bool>,
+    /// EXIF f-number.
+    pub f_number: Option<f64>,
+    /// EXIF exposure time, s (exact rational).
+    pub exposure_time: Option<f64>,
+    /// EXIF ISO speed.
+    pub iso: Option<f64>,
+    /// EXIF focal length, mm.
+    pub focal_length_mm: Option<f64>,
+    /// Sensor size (mm) derived from EXIF, and how.
+    pub sensor_mm: Option<(f64, f64, String)>,
+    /// Whether the white level was guessed, and its value.
+    pub white_level_guessed: bool,
+    pub white_level: Option<f64>,
+    /// Decoder warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Develops `path` (superpixel demosaic, sRGB working space, white balance from the file) and
+/// reduces it to luminance.
+pub fn load_frame(path: &Path) -> Result<LoadedFrame, String> {
+    let opts = crate::raw::DevelopOptions {
+        demosaic: crate::raw::Demosaic::Superpixel,
+        colourspace: Colourspace::Srgb,
+        apply_white_balance: true,
+    };
+    let dev = crate::raw::develop(path, &opts).map_err(|e| e.to_string())?;
+    let w = Colourspace::Srgb.luminance_weights();
+    let luminance = dev
+        .image
+        .pixels
+        .map_axis(Axis(2), |px| w[0] * px[0] as f64 + w[1] * px[1] as f64 + w[2] * px[2] as f64);
+    let m = &dev.metadata;
+    let (h, wd) = luminance.dim();
+    let sensor_mm = sensor_size(m, wd, h);
+    let mut warnings = dev.warnings.clone();
+    warnings.extend(m.warnings.iter().cloned());
+    Ok(LoadedFrame {
+        luminance,
+        saturated: dev.saturated,
+        f_number: m.f_number.map(|r| r.value()),
+        exposure_time: m.exposure_time.map(|r| r.value()),
+        iso: m.iso,
+        focal_length_mm: m.focal_length_mm,
+        sensor_mm,
+        white_level_guessed: m.white_level_guessed,
+        white_level: m.white_level.map(|v| v as f64),
+        warnings,
+    })
+}
+
+/// Sensor size from EXIF focal-plane resolution (pixels per unit at full resolution), else
+/// from the 35 mm-equivalent focal length (crop factor against the 43.27 mm diagonal).
+fn sensor_size(m: &crate::raw::RawMetadata, developed_w: usize, developed_h: usize) -> Option<(f64, f64, String)> {
+    let aspect = developed_h as f64 / developed_w as f64;
+    if let (Some(xres), Some(yres), Some(unit_mm)) = (m.focal_plane_x_resolution, m.focal_plane_y_resolution, m.focal_plane_unit_mm) {
+        if xres > 0.0 && yres > 0.0 {
+            if let (Some(w), Some(h)) = (m.width, m.height) {
+                return Some((w as f64 / xres * unit_mm, h as f64 / yres * unit_mm, "EXIF focal-plane resolution".into()));
+            }
+        }
+    }
+    if let (Some(f35), Some(f)) = (m.focal_length_35mm, m.focal_length_mm) {
+        if f35 > 0.0 && f > 0.0 {
+            let diag = 43.266615305567875 * f / f35;
+            let w = diag / (1.0 + aspect * aspect).sqrt();
+            return Some((w, w * aspect, "EXIF 35 mm-equivalent focal length".into()));
+        }
+    }
+    None
+}
