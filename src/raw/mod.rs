@@ -2,17 +2,28 @@
 //! demosaic, DNG writing; LDR frames (JPEG/PNG/TIFF) linearised by a curve or response.
 //!
 //! - [`exif`]: exposure metadata from EXIF with exact rationals (`read_exif_exposure`).
+//! - [`decode`]: rawler calls with panics contained.
+//! - [`metadata`]: exposure + sensor layout of a frame (`read_metadata`).
+//! - [`linearise`], [`demosaic`]: the pure maths of development.
+//! - [`develop`]: raw file → linear RGB [`crate::image::Image`] + saturation mask (`develop`).
 //! - [`dng`]: DNG writer for simulated sensors (`write_dng`).
 //! - [`ldr`]: LDR frame linearisation (sRGB curve, gamma, hdrgen `.rsp`).
 
 use std::path::{Path, PathBuf};
 
+pub mod decode;
+pub mod demosaic;
+pub mod develop;
 pub mod dng;
 pub mod exif;
 pub mod ldr;
+pub mod linearise;
+pub mod metadata;
 
+pub use develop::{develop, Demosaic, DevelopOptions, DevelopedFrame};
 pub use dng::{write_dng, CfaPattern, DngFrame};
 pub use exif::{read_exif_exposure, ExifExposure, Rational};
+pub use metadata::{read_metadata, RawMetadata};
 
 /// Errors reading, decoding or writing raw frames; each names the file.
 #[derive(Debug, thiserror::Error)]

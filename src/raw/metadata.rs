@@ -1,0 +1,487 @@
+//! What a frame's file says about itself: exposure settings (rawler's metadata first,
+//! kamadak-exif as fallback), sensor layout (size, active area, CFA pattern), black and
+//! white levels, white balance and colour matrix. Missing values are `None` with a warning.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rawler::cfa::CFAColor;
+use rawler::imgop::xyz::Illuminant;
+use rawler::rawimage::RawPhotometricInterpretation;
+use rawler::RawImage;
+use serde::Serialize;
+
+use super::decode::{open_raw, OpenRaw};
+use super::exif::{exif_exposure_from_bytes, missing_exposure_warnings, ExifExposure, Rational};
+use super::{read_file_bytes, RawError};
+
+/// Metadata of a raw (or LDR) frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RawMetadata {
+    /// The file.
+    pub file: PathBuf,
+    /// Container format by content: rawler's format name ("CR2", "DNG", …) or
+    /// "JPEG", "PNG", "TIFF", "OpenEXR", "Radiance HDR".
+    pub format: String,
+    /// Camera make as the file stores it.
+    pub make: Option<String>,
+    /// Camera model as the file stores it.
+    pub model: Option<String>,
+    /// Lens description.
+    pub lens: Option<String>,
+    /// f-number N.
+    pub f_number: Option<Rational>,
+    /// Exposure time in seconds.
+    pub exposure_time: Option<Rational>,
+    /// ISO speed (PhotographicSensitivity; the recommended exposure index when that is all there is).
+    pub iso: Option<u32>,
+    /// Exif SensitivityType (0x8830).
+    pub sensitivity_type: Option<u16>,
+    /// Exif RecommendedExposureIndex (0x8832).
+    pub recommended_exposure_index: Option<u32>,
+    /// Exif ISOSpeed (0x8833).
+    pub iso_speed: Option<u32>,
+    /// Exif ISOSpeedLatitudeyyy (0x8834).
+    pub iso_speed_latitude_yyy: Option<u32>,
+    /// Exif ISOSpeedLatitudezzz (0x8835).
+    pub iso_speed_latitude_zzz: Option<u32>,
+    /// Focal length in millimetres.
+    pub focal_length_mm: Option<Rational>,
+    /// 35 mm-equivalent focal length in millimetres.
+    pub focal_length_35mm: Option<u32>,
+    /// Focal-plane X resolution (pixels per unit), the sensor-size source.
+    pub focal_plane_x_resolution: Option<Rational>,
+    /// Focal-plane Y resolution (pixels per unit).
+    pub focal_plane_y_resolution: Option<Rational>,
+    /// Focal-plane resolution unit (2 = inch, 3 = cm, 4 = mm, 5 = µm).
+    pub focal_plane_resolution_unit: Option<u16>,
+    /// Capture time as stored (Exif DateTimeOriginal).
+    pub capture_time: Option<String>,
+    /// Exif orientation 1–8.
+    pub orientation: Option<u16>,
+    /// Width in pixels of the active area (raw) or image (LDR).
+    pub width: Option<usize>,
+    /// Height in pixels of the active area (raw) or image (LDR).
+    pub height: Option<usize>,
+    /// Active area within the full sensor readout: [left, top, width, height].
+    pub active_area: Option<[usize; 4]>,
+    /// Black level of each site of the 2×2 CFA block at the active area's origin, reading order.
+    pub black_level: Option<[f64; 4]>,
+    /// White level (saturation) in raw units.
+    pub white_level: Option<u32>,
+    /// True when the white level is not in the file but guessed from the bit depth.
+    pub white_level_guessed: bool,
+    /// Where the white level came from: "file", "camera table" (rawler's database) or "bit depth".
+    pub white_level_source: Option<String>,
+    /// CFA pattern of the 2×2 block at the active area's origin ("RGGB", …), or rawler's
+    /// pattern string for non-Bayer sensors.
+    pub cfa_pattern: Option<String>,
+    /// White-balance multipliers (R, G, B) normalised to G = 1 (DNG: 1/AsShotNeutral).
+    pub wb_multipliers: Option<[f64; 3]>,
+    /// XYZ → camera colour matrix (DNG ColorMatrix or rawler's camera table), row-major.
+    pub colour_matrix: Option<[[f64; 3]; 3]>,
+    /// The illuminant the colour matrix is calibrated for ("D65", …).
+    pub colour_matrix_illuminant: Option<String>,
+    /// Whether the pixel data could be decoded.
+    pub pixels_decodable: bool,
+    /// Missing or inconsistent values, in words.
+    pub warnings: Vec<String>,
+}
+
+impl RawMetadata {
+    fn empty(path: &Path, format: String) -> Self {
+        Self {
+            file: path.to_path_buf(),
+            format,
+            make: None,
+            model: None,
+            lens: None,
+            f_number: None,
+            exposure_time: None,
+            iso: None,
+            sensitivity_type: None,
+            recommended_exposure_index: None,
+            iso_speed: None,
+            iso_speed_latitude_yyy: None,
+            iso_speed_latitude_zzz: None,
+            focal_length_mm: None,
+            focal_length_35mm: None,
+            focal_plane_x_resolution: None,
+            focal_plane_y_resolution: None,
+            focal_plane_resolution_unit: None,
+            capture_time: None,
+            orientation: None,
+            width: None,
+            height: None,
+            active_area: None,
+            black_level: None,
+            white_level: None,
+            white_level_guessed: false,
+            white_level_source: None,
+            cfa_pattern: None,
+            wb_multipliers: None,
+            colour_matrix: None,
+            colour_matrix_illuminant: None,
+            pixels_decodable: false,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// The exposure fields as an [`ExifExposure`] (e.g. to write them into a DNG).
+    pub fn exposure(&self) -> ExifExposure {
+        ExifExposure {
+            f_number: self.f_number,
+            exposure_time: self.exposure_time,
+            iso: self.iso,
+            sensitivity_type: self.sensitivity_type,
+            standard_output_sensitivity: None,
+            recommended_exposure_index: self.recommended_exposure_index,
+            iso_speed: self.iso_speed,
+            iso_speed_latitude_yyy: self.iso_speed_latitude_yyy,
+            iso_speed_latitude_zzz: self.iso_speed_latitude_zzz,
+            focal_length_mm: self.focal_length_mm,
+            focal_length_35mm: self.focal_length_35mm,
+            focal_plane_x_resolution: self.focal_plane_x_resolution,
+            focal_plane_y_resolution: self.focal_plane_y_resolution,
+            focal_plane_resolution_unit: self.focal_plane_resolution_unit,
+            make: self.make.clone(),
+            model: self.model.clone(),
+            lens: self.lens.clone(),
+            capture_time: self.capture_time.clone(),
+            orientation: self.orientation,
+            warnings: Vec::new(),
+        }
+    }
+}
+
+/// Reads a frame's metadata: rawler's metadata first (EXIF and maker notes, any raw format
+/// rawler knows), kamadak-exif for whatever rawler lacks (and for JPEG/PNG/TIFF frames).
+/// The pixel data is decoded once to tell whether it is usable; when it is not, the
+/// metadata is still returned with a warning saying why.
+///
+/// Errors (naming the file): missing, a directory, empty, a format neither rawler nor
+/// the image readers know, or content that contradicts a raw file name (a JPEG named `.CR2`).
+pub fn read_metadata(path: &Path) -> Result<RawMetadata, RawError> {
+    Ok(load(path)?.0)
+}
+
+/// What the content of a file is, judged by its first bytes.
+fn sniff(bytes: &[u8]) -> Option<&'static str> {
+    let starts = |m: &[u8]| bytes.len() >= m.len() && &bytes[..m.len()] == m;
+    if starts(&[0xFF, 0xD8, 0xFF]) {
+        Some("JPEG")
+    } else if starts(b"\x89PNG\r\n\x1a\n") {
+        Some("PNG")
+    } else if starts(b"II*\0") || starts(b"MM\0*") {
+        Some("TIFF")
+    } else if starts(&[0x76, 0x2F, 0x31, 0x01]) {
+        Some("OpenEXR")
+    } else if starts(b"#?RADIANCE") || starts(b"#?RGBE") {
+        Some("Radiance HDR")
+    } else {
+        None
+    }
+}
+
+fn has_raw_extension(path: &Path) -> Option<String> {
+    let ext = path.extension()?.to_str()?.to_uppercase();
+    let is_raw = rawler::decoders::supported_extensions().contains(&ext.as_str());
+    (is_raw && !matches!(ext.as_str(), "TIF" | "TIFF")).then_some(ext)
+}
+
+/// Reads metadata and, when decodable, the raw image (rawler) of `path`.
+pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawError> {
+    let bytes = Arc::new(read_file_bytes(path)?);
+    let content = sniff(&bytes);
+    if let (Some(kind @ ("JPEG" | "PNG" | "OpenEXR" | "Radiance HDR")), Some(ext)) = (content, has_raw_extension(path)) {
+        return Err(RawError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: format!("the name says a .{ext} raw file but the content is a {kind} image; rename it if it is an LDR/HDR frame"),
+        });
+    }
+    match open_raw(path, bytes.clone()) {
+        Ok(raw) => Ok(load_raw(path, &bytes, &raw)),
+        Err(RawError::UnsupportedFormat { reason, .. }) if content.is_some() => {
+            let kind = content.unwrap_or_default();
+            let _ = reason;
+            Ok((load_image_file(path, &bytes, kind), None))
+        }
+        Err(RawError::UnsupportedFormat { reason, .. }) => Err(RawError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: format!(
+                "not a raw format rawler knows, nor JPEG/PNG/TIFF/OpenEXR/Radiance ({reason}); first bytes {:02X?}",
+                &bytes[..bytes.len().min(8)]
+            ),
+        }),
+        Err(e) => Err(e),
+    }
+}
+
+/// Metadata of a non-raw image (JPEG, PNG, TIFF, OpenEXR, Radiance): EXIF if any, its size.
+fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata {
+    let mut md = RawMetadata::empty(path, kind.to_string());
+    match kind {
+        "JPEG" | "PNG" | "TIFF" => match exif_exposure_from_bytes(path, bytes.to_vec()) {
+            Ok(exif) => apply_exif(&mut md, &exif, true),
+            Err(e) => {
+                md.warnings.push(format!("{}", strip_path(&e.to_string(), path)));
+                md.warnings.extend(missing_exposure_warnings(false, false, false, false, "the file"));
+            }
+        },
+        _ => md.warnings.push(format!(
+            "{kind} files carry no EXIF exposure settings; give f_number, exposure_time, iso and focal_length_mm in the manifest"
+        )),
+    }
+    let dims = match kind {
+        "OpenEXR" => exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes[..]), false)
+            .ok()
+            .and_then(|m| m.headers.first().map(|h| (h.layer_size.width(), h.layer_size.height()))),
+        _ => image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+            .with_guessed_format()
+            .ok()
+            .and_then(|r| r.into_dimensions().ok())
+            .map(|(w, h)| (w as usize, h as usize)),
+    };
+    if let Some((w, h)) = dims {
+        md.width = Some(w);
+        md.height = Some(h);
+    }
+    md.warnings.push(format!("{kind} is not a raw format: no CFA, black or white level"));
+    md
+}
+
+fn strip_path(message: &str, path: &Path) -> String {
+    let prefix = format!("{}: ", path.display());
+    message.strip_prefix(&prefix).unwrap_or(message).to_string()
+}
+
+/// Copies EXIF fields into `md` where `md` has none (`all`: also warn about missing exposure).
+fn apply_exif(md: &mut RawMetadata, exif: &ExifExposure, all: bool) {
+    macro_rules! fill {
+        ($($f:ident),*) => { $( if md.$f.is_none() { md.$f = exif.$f.clone(); } )* };
+    }
+    fill!(
+        make, model, lens, f_number, exposure_time, iso, sensitivity_type, recommended_exposure_index,
+        iso_speed, iso_speed_latitude_yyy, iso_speed_latitude_zzz, focal_length_mm, focal_length_35mm,
+        focal_plane_x_resolution, focal_plane_y_resolution, focal_plane_resolution_unit, capture_time, orientation
+    );
+    if all {
+        md.warnings.extend(exif.warnings.iter().cloned());
+    }
+}
+
+fn rational(r: &rawler::formats::tiff::Rational) -> Option<Rational> {
+    (r.d != 0).then(|| Rational::new(r.n as i64, r.d as i64))
+}
+
+fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, Option<RawImage>) {
+    let mut md = RawMetadata::empty(path, raw.format());
+    // 1. rawler's metadata (EXIF + maker notes).
+    match raw.metadata(path) {
+        Ok(m) => {
+            let e = &m.exif;
+            md.f_number = e.fnumber.as_ref().and_then(rational);
+            md.exposure_time = e.exposure_time.as_ref().and_then(rational);
+            md.iso = e.iso_speed_ratings.map(u32::from).filter(|&v| v > 0);
+            md.sensitivity_type = e.sensitivity_type;
+            md.recommended_exposure_index = e.recommended_exposure_index;
+            md.iso_speed = e.iso_speed;
+            md.focal_length_mm = e.focal_length.as_ref().and_then(rational);
+            md.capture_time = e.date_time_original.clone();
+            md.orientation = e.orientation;
+            md.lens = e.lens_model.clone().or_else(|| m.lens.as_ref().map(|l| format!("{} {}", l.lens_make, l.lens_model)));
+            if !m.make.is_empty() {
+                md.make = Some(m.make.clone());
+            }
+            if !m.model.is_empty() {
+                md.model = Some(m.model.clone());
+            }
+        }
+        Err(e) => md.warnings.push(format!("rawler could not read the metadata: {}", strip_path(&e.to_string(), path))),
+    }
+    // 2. kamadak-exif: the file's own strings for make/model, and anything rawler lacked.
+    let exif = exif_exposure_from_bytes(path, bytes.to_vec()).ok();
+    if let Some(exif) = &exif {
+        for (name, ours, theirs) in [
+            ("f_number", md.f_number, exif.f_number),
+            ("exposure_time", md.exposure_time, exif.exposure_time),
+            ("focal_length_mm", md.focal_length_mm, exif.focal_length_mm),
+        ] {
+            if let (Some(a), Some(b)) = (ours, theirs) {
+                if a.value() != b.value() {
+                    md.warnings.push(format!("{name}: rawler reads {a}, the EXIF tag holds {b}; using rawler's"));
+                }
+            }
+        }
+        if exif.make.is_some() {
+            md.make = exif.make.clone();
+        }
+        if exif.model.is_some() {
+            md.model = exif.model.clone();
+        }
+        apply_exif(&mut md, exif, false);
+    }
+    if md.iso.is_none() {
+        md.iso = md.recommended_exposure_index.or(md.iso_speed);
+    }
+    md.warnings.extend(missing_exposure_warnings(
+        md.f_number.is_some(),
+        md.exposure_time.is_some(),
+        md.iso.is_some(),
+        md.focal_length_mm.is_some(),
+        "the file's metadata",
+    ));
+    // 3. The raw image: layout, levels, colour.
+    let image = match raw.image(path, false) {
+        Ok(img) => {
+            md.pixels_decodable = true;
+            Some(img)
+        }
+        Err(e) => {
+            md.warnings.push(format!("pixels could not be decoded: {}", strip_path(&e.to_string(), path)));
+            None
+        }
+    };
+    // Without pixels, rawler's dummy decode may still give the layout and levels.
+    let dummy;
+    let layout = match &image {
+        Some(img) => Some(img),
+        None => {
+            dummy = raw.image(path, true).ok();
+            dummy.as_ref()
+        }
+    };
+    if let Some(img) = layout {
+        fill_layout(&mut md, img, raw, path);
+    }
+    (md, image)
+}
+
+/// The active area [left, top, width, height] of a raw image (the whole readout if none).
+pub(crate) fn active_area(img: &RawImage) -> [usize; 4] {
+    match img.active_area {
+        Some(r) => [r.p.x, r.p.y, r.d.w, r.d.h],
+        None => [0, 0, img.width, img.height],
+    }
+}
+
+/// Colour index (0 R, 1 G, 2 B) of the four sites of the 2×2 block at the active-area
+/// origin, if the sensor has a 2×2 RGB Bayer pattern.
+pub(crate) fn bayer_sites(img: &RawImage) -> Option<[u8; 4]> {
+    let RawPhotometricInterpretation::Cfa(cfg) = &img.photometric else {
+        return None;
+    };
+    let cfa = &cfg.cfa;
+    if cfa.width != 2 || cfa.height != 2 {
+        return None;
+    }
+    let [left, top, _, _] = active_area(img);
+    let mut sites = [0u8; 4];
+    for (i, site) in sites.iter_mut().enumerate() {
+        *site = match cfa.cfa_color_at(top + i / 2, left + i % 2) {
+            CFAColor::RED => 0,
+            CFAColor::GREEN => 1,
+            CFAColor::BLUE => 2,
+            _ => return None,
+        };
+    }
+    Some(sites)
+}
+
+/// Black level of each site of the 2×2 block at the active-area origin (reading order).
+pub(crate) fn black_levels(img: &RawImage) -> Option<[f64; 4]> {
+    let b = &img.blacklevel;
+    if b.cpp != 1 || b.width == 0 || b.height == 0 || b.levels.len() < b.width * b.height {
+        return None;
+    }
+    let mut out = [0.0; 4];
+    for (i, v) in out.iter_mut().enumerate() {
+        let (r, c) = (i / 2, i % 2);
+        let l = &b.levels[(r % b.height) * b.width + c % b.width];
+        *v = l.n as f64 / l.d as f64;
+    }
+    Some(out)
+}
+
+fn illuminant_name(i: Illuminant) -> String {
+    match i {
+        Illuminant::D65 => "D65".into(),
+        Illuminant::D50 => "D50".into(),
+        Illuminant::A => "A".into(),
+        other => format!("{other:?}"),
+    }
+}
+
+fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path) {
+    let area = active_area(img);
+    md.active_area = Some(area);
+    md.width = Some(area[2]);
+    md.height = Some(area[3]);
+    if img.cpp != 1 {
+        md.warnings.push(format!("{} samples per pixel: not a CFA raw (linear raw is not supported)", img.cpp));
+    }
+    md.cfa_pattern = match bayer_sites(img) {
+        Some(sites) => Some(sites.iter().map(|&s| ['R', 'G', 'B'][s as usize]).collect()),
+        None => match &img.photometric {
+            RawPhotometricInterpretation::Cfa(cfg) => Some(cfg.cfa.name.clone()),
+            _ => None,
+        },
+    };
+    md.black_level = black_levels(img);
+    if md.black_level.is_none() {
+        md.warnings.push("black level per CFA site could not be determined".into());
+    }
+    md.white_level = img.whitelevel.0.first().copied();
+    let (source, guessed) = if md.format == "DNG" {
+        match raw.raw_ifd_has_tag(path, 50717) {
+            Some(false) => ("bit depth", true),
+            _ => ("file", false),
+        }
+    } else if img.camera.whitelevel.is_some() {
+        ("camera table", false)
+    } else {
+        ("file", false)
+    };
+    md.white_level_source = Some(source.into());
+    md.white_level_guessed = guessed;
+    if guessed {
+        md.warnings.push(format!(
+            "white level {} is guessed from the bit depth (no WhiteLevel tag)",
+            md.white_level.unwrap_or(0)
+        ));
+    }
+    let wb = img.wb_coeffs;
+    md.wb_multipliers = (wb[..3].iter().all(|v| v.is_finite() && *v > 0.0))
+        .then(|| [wb[0] as f64 / wb[1] as f64, 1.0, wb[2] as f64 / wb[1] as f64]);
+    if md.wb_multipliers.is_none() {
+        md.warnings.push("no white-balance multipliers in the file".into());
+    }
+    let matrix = img.color_matrix_find_first([Illuminant::D65, Illuminant::D50, Illuminant::A]).or_else(|| {
+        img.color_matrix.iter().next().map(|(i, m)| (*i, m.clone()))
+    });
+    match matrix {
+        Some((ill, m)) if m.len() == 9 => {
+            let mut cm = [[0.0; 3]; 3];
+            for (k, v) in m.iter().enumerate() {
+                cm[k / 3][k % 3] = *v as f64;
+            }
+            md.colour_matrix = Some(cm);
+            md.colour_matrix_illuminant = Some(illuminant_name(ill));
+        }
+        Some((_, m)) => md.warnings.push(format!("colour matrix has {} entries (not a 3-colour sensor)", m.len())),
+        None => md.warnings.push("no colour matrix in the file or rawler's camera table".into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sniff_knows_the_image_formats() {
+        assert_eq!(sniff(&[0xFF, 0xD8, 0xFF, 0xE1]), Some("JPEG"));
+        assert_eq!(sniff(b"II*\0\x08\0\0\0"), Some("TIFF"));
+        assert_eq!(sniff(b"#?RADIANCE\n"), Some("Radiance HDR"));
+        assert_eq!(sniff(b"FUJIFILM"), None);
+    }
+}
