@@ -22,7 +22,7 @@ use ::exr::image::{AnyChannels, Blocks, Encoding, FlatSamples, SpecificChannels}
 use ::exr::meta::attribute::Chromaticities;
 use ndarray::Array3;
 
-use super::{contain_decoder_panics, Image, ImageError, CHANNELS_ATTRIBUTE, COLOURSPACE_ATTRIBUTE, ExrSample};
+use super::{check_decoded_size, ImageFormat, contain_decoder_panics, Image, ImageError, CHANNELS_ATTRIBUTE, COLOURSPACE_ATTRIBUTE, ExrSample};
 use crate::photometry::Colourspace;
 
 /// OpenEXR's own name of a compression (as `exrheader` prints it).
@@ -213,6 +213,16 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
             compression: compression_name(compression).to_string(),
         });
     }
+    // A ZIP stream expands at most ~1032:1; allow 4096:1 over the whole file for all layers.
+    let file_len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let mut announced = 0u128;
+    for header in meta.headers.iter() {
+        let bytes_per_pixel = header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample()).sum::<usize>();
+        announced += (header.layer_size.area() as u128) * bytes_per_pixel as u128 * 2; // f32 copies of halves
+    }
+    let size = &meta.headers[layer_index].layer_size;
+    let per_pixel = (announced / (size.area().max(1) as u128)).max(1) as usize;
+    check_decoded_size(path, ImageFormat::OpenExr, size.x(), size.y(), per_pixel, file_len, 4096)?;
     if meta.headers[layer_index].deep {
         return Err(ImageError::UnsupportedFormat {
             path: path.to_path_buf(),

@@ -9,7 +9,7 @@ use image::codecs::hdr::HdrDecoder;
 use image::ImageDecoder;
 use ndarray::Array3;
 
-use super::{contain_decoder_panics, Image, ImageError};
+use super::{check_decoded_size, ImageFormat, contain_decoder_panics, Image, ImageError};
 use crate::photometry::Colourspace;
 
 /// Reads a Radiance RGBE file as linear RGB (values as stored; a header `EXPOSURE=` is
@@ -23,16 +23,20 @@ pub fn read_radiance(path: &Path) -> Result<Image, ImageError> {
         path: path.to_path_buf(),
         message: format!("invalid or truncated Radiance .hdr file: {message}"),
     };
-    let decoded = contain_decoder_panics(|| -> Result<_, image::ImageError> {
-        let decoder = HdrDecoder::new(BufReader::new(file))?;
+    let file_len = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let decoded = contain_decoder_panics(|| -> Result<_, ImageError> {
+        let image_error = |e: image::ImageError| decode_error(e.to_string());
+        let decoder = HdrDecoder::new(BufReader::new(file)).map_err(image_error)?;
         let meta = decoder.metadata();
         let (width, height) = decoder.dimensions();
+        // RGBE run-length encoding packs at most 127 equal bytes into 2, so a 4-byte RGBE
+        // pixel (12 bytes decoded) compresses at most ~190:1.
+        check_decoded_size(path, ImageFormat::Radiance, width as usize, height as usize, 12, file_len, 256)?;
         let mut bytes = vec![0u8; decoder.total_bytes() as usize];
-        decoder.read_image(&mut bytes)?;
+        decoder.read_image(&mut bytes).map_err(image_error)?;
         Ok((meta, width as usize, height as usize, bytes))
     })
-    .map_err(decode_error)?
-    .map_err(|e| decode_error(e.to_string()))?;
+    .map_err(decode_error)??;
     let (meta, width, height, bytes) = decoded;
     if width == 0 || height == 0 {
         return Err(decode_error(format!("the image is empty ({width}×{height})")));

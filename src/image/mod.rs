@@ -208,6 +208,34 @@ pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), Im
     exr::write_exr(path, image, sample)
 }
 
+/// Refuses to decode an image whose header promises far more pixel data than a file of
+/// `file_len` bytes can hold (a damaged or hostile header would otherwise make the decoder
+/// allocate terabytes). `max_ratio` is the format's largest plausible compression ratio;
+/// 256 MiB are always allowed.
+pub(crate) fn check_decoded_size(
+    path: &Path,
+    format: ImageFormat,
+    width: usize,
+    height: usize,
+    bytes_per_pixel: usize,
+    file_len: u64,
+    max_ratio: u64,
+) -> Result<(), ImageError> {
+    let decoded = (width as u128) * (height as u128) * (bytes_per_pixel as u128);
+    let allowed = ((file_len as u128) * (max_ratio as u128)).max(256 << 20);
+    if decoded > allowed {
+        return Err(ImageError::Decode {
+            path: path.to_path_buf(),
+            message: format!(
+                "the {} header announces {width}×{height} pixels, which a {file_len}-byte file cannot hold \
+                 (damaged header or truncated file)",
+                format.name()
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Reads as many bytes as fit into `buf` (fewer at end of file); returns how many.
 fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut filled = 0;
