@@ -2,14 +2,12 @@
 //!
 //! rawler panics on some malformed files (truncated NEF bit pumps, IIQ slice indices inside
 //! rayon workers, unimplemented X3F metadata). Every call into it goes through
-//! [`contain_panics`]: `catch_unwind` turns a panic into [`RawError::DecoderPanic`], and a
-//! quiet panic hook is installed while any decode is running so users do not see a
-//! backtrace per bad file. The hook swap is reference-counted under a global mutex, so
-//! decodes on several threads neither serialise nor restore the hook too early.
+//! [`contain_panics`]: `catch_unwind` turns a panic into [`RawError::DecoderPanic`], and
+//! panic messages are silenced while any decode is running so users do not see a
+//! backtrace per bad file.
 
-use std::panic::{AssertUnwindSafe, PanicHookInfo};
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use rawler::decoders::{Decoder, RawDecodeParams, RawMetadata as RawlerMetadata, WellKnownIFD};
 use rawler::rawsource::RawSource;
@@ -17,59 +15,12 @@ use rawler::RawImage;
 
 use super::RawError;
 
-type PanicHook = Box<dyn Fn(&PanicHookInfo<'_>) + Sync + Send + 'static>;
-
-/// Number of decodes running, and the hook to restore when the last one ends.
-struct QuietHook {
-    active: usize,
-    saved: Option<PanicHook>,
-}
-
-static QUIET_HOOK: Mutex<QuietHook> = Mutex::new(QuietHook {
-    active: 0,
-    saved: None,
-});
-
-/// Restores the saved panic hook when the last running decode ends (also on unwind).
-struct QuietGuard;
-
-impl QuietGuard {
-    fn enter() -> Self {
-        let mut state = QUIET_HOOK.lock().unwrap_or_else(|e| e.into_inner());
-        if state.active == 0 {
-            state.saved = Some(std::panic::take_hook());
-            std::panic::set_hook(Box::new(|_| {}));
-        }
-        state.active += 1;
-        QuietGuard
-    }
-}
-
-impl Drop for QuietGuard {
-    fn drop(&mut self) {
-        let mut state = QUIET_HOOK.lock().unwrap_or_else(|e| e.into_inner());
-        state.active -= 1;
-        if state.active == 0 {
-            if let Some(hook) = state.saved.take() {
-                std::panic::set_hook(hook);
-            }
-        }
-    }
-}
-
 /// Runs `decode` (a call into a raw decoder), turning a panic into
-/// [`RawError::DecoderPanic`] naming `path`, with panic messages silenced meanwhile.
+/// [`RawError::DecoderPanic`] naming `path`. Panic messages are silenced meanwhile by the
+/// crate's one process-wide quiet hook ([`crate::image::contain_decoder_panics`]), which is
+/// thread-safe and also covers panics raised in rayon workers.
 pub fn contain_panics<T>(path: &Path, decode: impl FnOnce() -> Result<T, RawError>) -> Result<T, RawError> {
-    let result = {
-        let _quiet = QuietGuard::enter();
-        std::panic::catch_unwind(AssertUnwindSafe(decode))
-    };
-    result.unwrap_or_else(|payload| {
-        let message = payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".to_string());
+    crate::image::contain_decoder_panics(decode).unwrap_or_else(|message| {
         Err(RawError::DecoderPanic {
             path: path.to_path_buf(),
             message,
@@ -145,13 +96,15 @@ pub fn open_raw(path: &Path, bytes: Arc<Vec<u8>>) -> Result<OpenRaw, RawError> {
 mod tests {
     use super::*;
 
-    // One test, so no other test's decode holds the quiet hook while the state is checked.
     #[test]
-    fn panics_become_errors_and_the_hook_is_restored() {
+    fn panics_become_errors_naming_the_file() {
         let path = Path::new("bad.nef");
         let r: Result<(), RawError> = contain_panics(path, || panic!("Can't refill bitpump"));
         match r {
-            Err(RawError::DecoderPanic { message, .. }) => assert_eq!(message, "Can't refill bitpump"),
+            Err(e @ RawError::DecoderPanic { .. }) => {
+                let text = e.to_string();
+                assert!(text.contains("bad.nef") && text.contains("Can't refill bitpump"), "{text}");
+            }
             other => panic!("expected DecoderPanic, got {other:?}"),
         }
         // rawler's IIQ decoder panics inside a rayon worker; the panic reaches the caller.
@@ -160,8 +113,5 @@ mod tests {
             Ok(())
         });
         assert!(matches!(r, Err(RawError::DecoderPanic { .. })));
-        let state = QUIET_HOOK.lock().unwrap();
-        assert_eq!(state.active, 0);
-        assert!(state.saved.is_none());
     }
 }

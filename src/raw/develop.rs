@@ -17,6 +17,7 @@ use crate::photometry::Colourspace;
 
 /// Demosaicing method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Demosaic {
     /// Half size, exact: R, mean of the two G, B per 2×2 quad.
     #[default]

@@ -29,7 +29,7 @@ pub use metadata::{read_metadata, RawMetadata};
 #[derive(Debug, thiserror::Error)]
 pub enum RawError {
     /// The file could not be opened or read.
-    #[error("{path}: {source}")]
+    #[error("{path}: cannot read the file")]
     Io {
         path: PathBuf,
         #[source]
@@ -64,7 +64,7 @@ pub enum RawError {
         message: String,
     },
     /// Writing an output file failed.
-    #[error("{path}: cannot write: {source}")]
+    #[error("{path}: cannot write the file")]
     Write {
         path: PathBuf,
         #[source]
