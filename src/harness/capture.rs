@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use ndarray::{Array2, ArrayView2, Axis, Zip};
+use ndarray::{Array2, ArrayView2, Axis};
 
 use super::{load_frame, thresholds as th, LoadedFrame, RunOptions};
 use crate::compare::{self, flags, Flag};
@@ -18,7 +18,6 @@ use crate::report::{plots, ResultRow, VERDICT_FAIL, VERDICT_PASS};
 /// The HDRI of a capture with what every frame needs from it.
 struct Panorama {
     image: Image,
-    luminance: Array2<f32>,
     ev_lagarde2016: Result<f64, String>,
     ev_exact: Result<f64, String>,
     flags: Vec<Flag>,
@@ -79,7 +78,7 @@ fn load_panorama(capture: &Capture) -> Result<Panorama, String> {
     let mut flags = Vec::new();
     flags.extend(flags::sun_unresolved(luminance.view(), &IlluminanceMethod::Exact.row_weights(h, wd), th::SUN_PIXELS, th::SUN_SHARE));
     flags.extend(flags::clipped_hdri(image.pixels.view(), luminance.view(), th::PLATEAU_PIXELS, th::PLATEAU_CONTRAST));
-    Ok(Panorama { image, luminance, ev_lagarde2016, ev_exact, flags })
+    Ok(Panorama { image, ev_lagarde2016, ev_exact, flags })
 }
 
 fn check_capture_inner(capture: &Capture, opts: &RunOptions) -> Result<Vec<ResultRow>, String> {
@@ -334,12 +333,4 @@ fn write_frame_plots(
 
 fn relative_to(p: &Path, base: &Path) -> String {
     p.strip_prefix(base).unwrap_or(p).to_string_lossy().replace('\\', "/")
-}
-
-/// Luminance mask helper kept for the model-selection stage: pixels where both frames are
-/// unclipped and above the noise floor.
-pub fn comparable_mask(pred: ArrayView2<'_, f64>, raw: ArrayView2<'_, f64>, valid: ArrayView2<'_, bool>, sat: ArrayView2<'_, bool>, floor: f64) -> Array2<bool> {
-    let mut m = Array2::from_elem(raw.dim(), false);
-    Zip::from(&mut m).and(pred).and(raw).and(valid).and(sat).for_each(|o, &p, &r, &v, &s| *o = v && !s && p < 1.0 && r < 1.0 && p > floor && r > floor);
-    m
 }

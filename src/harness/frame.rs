@@ -55,8 +55,8 @@ pub fn load_frame(path: &Path) -> Result<LoadedFrame, String> {
         saturated: dev.saturated,
         f_number: m.f_number.map(|r| r.value()),
         exposure_time: m.exposure_time.map(|r| r.value()),
-        iso: m.iso,
-        focal_length_mm: m.focal_length_mm,
+        iso: m.iso.map(f64::from),
+        focal_length_mm: m.focal_length_mm.map(|r| r.value()),
         sensor_mm,
         white_level_guessed: m.white_level_guessed,
         white_level: m.white_level.map(|v| v as f64),
@@ -68,7 +68,15 @@ pub fn load_frame(path: &Path) -> Result<LoadedFrame, String> {
 /// from the 35 mm-equivalent focal length (crop factor against the 43.27 mm diagonal).
 fn sensor_size(m: &crate::raw::RawMetadata, developed_w: usize, developed_h: usize) -> Option<(f64, f64, String)> {
     let aspect = developed_h as f64 / developed_w as f64;
-    if let (Some(xres), Some(yres), Some(unit_mm)) = (m.focal_plane_x_resolution, m.focal_plane_y_resolution, m.focal_plane_unit_mm) {
+    let unit_mm = match m.focal_plane_resolution_unit {
+        Some(2) => Some(25.4),
+        Some(3) => Some(10.0),
+        Some(4) => Some(1.0),
+        Some(5) => Some(0.001),
+        _ => None,
+    };
+    if let (Some(xres), Some(yres), Some(unit_mm)) = (m.focal_plane_x_resolution, m.focal_plane_y_resolution, unit_mm) {
+        let (xres, yres) = (xres.value(), yres.value());
         if xres > 0.0 && yres > 0.0 {
             if let (Some(w), Some(h)) = (m.width, m.height) {
                 return Some((w as f64 / xres * unit_mm, h as f64 / yres * unit_mm, "EXIF focal-plane resolution".into()));
@@ -76,6 +84,7 @@ fn sensor_size(m: &crate::raw::RawMetadata, developed_w: usize, developed_h: usi
         }
     }
     if let (Some(f35), Some(f)) = (m.focal_length_35mm, m.focal_length_mm) {
+        let (f35, f) = (f64::from(f35), f.value());
         if f35 > 0.0 && f > 0.0 {
             let diag = 43.266615305567875 * f / f35;
             let w = diag / (1.0 + aspect * aspect).sqrt();
