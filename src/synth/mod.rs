@@ -12,12 +12,13 @@
 //! * [`quadrature`] — Gauss–Legendre rules used for the exact values.
 
 pub mod camera;
-
+pub mod capture;
 pub mod quadrature;
 pub mod scenes;
 
 
 pub use camera::{simulate_frame, Faults, NdFilter, Sensor, SimulatedFrame};
+pub use capture::{write_capture, CaptureTruth, FrameSpec, SceneSource, SynthSpec};
 
 pub use scenes::{CieSky, ExactIlluminance, Scene, SunDisc};
 
