@@ -206,6 +206,7 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
     let loaded = load_frame(&frame.raw)?;
     let setup = setup_frame(frame, &loaded, &key)?;
     let (view, valid) = render_view(&pano.image, &setup.camera);
+    let valid = erode(&valid);
     let w = pano.image.colourspace.luminance_weights();
     let view_luminance = view.pixels.map_axis(Axis(2), |px| w[0] * px[0] as f64 + w[1] * px[1] as f64 + w[2] * px[2] as f64);
     let gain = setup.exposure.luminance_gain() * 2f64.powf(-frame.nd_stops);
@@ -274,6 +275,16 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
         rows.push(row);
     }
     Ok(rows)
+}
+
+/// Keeps pixels whose four neighbours are valid too: a pixel on the edge of the view (a
+/// fisheye's image circle, the panorama's border) is only partly covered in the real frame,
+/// so its value is not the scene's.
+fn erode(valid: &Array2<bool>) -> Array2<bool> {
+    let (h, w) = valid.dim();
+    Array2::from_shape_fn((h, w), |(y, x)| {
+        valid[(y, x)] && y > 0 && x > 0 && y + 1 < h && x + 1 < w && valid[(y - 1, x)] && valid[(y + 1, x)] && valid[(y, x - 1)] && valid[(y, x + 1)]
+    })
 }
 
 /// `misaligned` on log2 luminance maps downsampled to ≤ 160 px wide (box means of the

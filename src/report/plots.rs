@@ -176,14 +176,14 @@ impl Chart for RatioHeatMap {
     fn size(&self) -> (u32, u32) {
         let (ch, cw) = self.cells.dim();
         let scale = (640.0 / cw as f64).min(400.0 / ch as f64);
-        ((cw as f64 * scale) as u32 + 120, (ch as f64 * scale) as u32 + 60)
+        ((cw as f64 * scale) as u32 + 170, (ch as f64 * scale) as u32 + 60)
     }
 
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         area.fill(&WHITE).map_err(e)?;
         let (w, h) = self.size();
-        let (map, bar) = area.split_horizontally(w - 110);
+        let (map, bar) = area.split_horizontally(w - 160);
         let (ch, cw) = self.cells.dim();
         let mut chart = ChartBuilder::on(&map)
             .caption(&self.title, (FONT, 16))
@@ -206,7 +206,7 @@ impl Chart for RatioHeatMap {
             bar.draw(&Rectangle::new([(10, y0), (30, y1)], diverging(v, self.range).filled())).map_err(e)?;
         }
         let style = TextStyle::from((FONT, 12).into_font()).color(&BLACK);
-        for (label, y) in [(format!("{:+} (pred brighter)", self.range), top), ("0".to_string(), (top + bottom) / 2), (format!("{:+}", -self.range), bottom - 12)] {
+        for (label, y) in [(format!("{:+} pred brighter", self.range), top), ("0".to_string(), (top + bottom) / 2), (format!("{:+} pred darker", -self.range), bottom - 12)] {
             bar.draw(&Text::new(label, (34, y), style.clone())).map_err(e)?;
         }
         bar.draw(&Text::new("log2 pred/raw", (4, top - 22), style)).map_err(e)?;
