@@ -121,8 +121,9 @@ impl Metrics {
     }
 }
 
-/// Compares `pred` with `raw` (both luminance in saturation units) over `valid`, with the raw
-/// frame's own saturation mask `raw_saturated`.
+/// Compares `pred` with `raw` (both luminance in saturation units, each computed from RGB
+/// clipped per channel at 1.0 as a sensor clips) over `valid`, with each frame's saturation
+/// mask (any channel at saturation).
 ///
 /// Reference: clipped-luminance comparison of Mansencal, *Physical Lighting Quantities: Tying
 /// Both Ends* (colour-science blog, 2016); bootstrap CI: Efron & Tibshirani (1993), §6
@@ -131,10 +132,11 @@ pub fn compare_frames(
     pred: ArrayView2<'_, f64>,
     raw: ArrayView2<'_, f64>,
     valid: ArrayView2<'_, bool>,
+    pred_saturated: ArrayView2<'_, bool>,
     raw_saturated: ArrayView2<'_, bool>,
     options: &CompareOptions,
 ) -> Result<Metrics, CompareError> {
-    if pred.dim() != raw.dim() || valid.dim() != raw.dim() || raw_saturated.dim() != raw.dim() {
+    if pred.dim() != raw.dim() || valid.dim() != raw.dim() || raw_saturated.dim() != raw.dim() || pred_saturated.dim() != raw.dim() {
         return Err(CompareError::ShapeMismatch { pred: pred.dim(), raw: raw.dim() });
     }
     let (h, w) = raw.dim();
@@ -156,7 +158,7 @@ pub fn compare_frames(
         let t = (y / tile) * tiles_x + x / tile;
         tile_num[t] += p.min(1.0);
         tile_den[t] += r.min(1.0);
-        let p_sat = p >= 1.0;
+        let p_sat = pred_saturated[(y, x)] || p >= 1.0;
         let r_sat = raw_saturated[(y, x)] || r >= 1.0;
         sat_pred += p_sat as usize;
         sat_raw += r_sat as usize;
@@ -236,6 +238,7 @@ pub fn log2_ratio_map(
     pred: ArrayView2<'_, f64>,
     raw: ArrayView2<'_, f64>,
     valid: ArrayView2<'_, bool>,
+    pred_saturated: ArrayView2<'_, bool>,
     raw_saturated: ArrayView2<'_, bool>,
     noise_floor: f64,
 ) -> ndarray::Array2<f64> {
@@ -244,9 +247,10 @@ pub fn log2_ratio_map(
         .and(pred)
         .and(raw)
         .and(valid)
+        .and(pred_saturated)
         .and(raw_saturated)
-        .for_each(|o, &p, &r, &v, &s| {
-            if v && !s && p < 1.0 && r < 1.0 && p > noise_floor && r > noise_floor {
+        .for_each(|o, &p, &r, &v, &ps, &s| {
+            if v && !s && !ps && p < 1.0 && r < 1.0 && p > noise_floor && r > noise_floor {
                 *o = (p / r).log2();
             }
         });
@@ -276,7 +280,7 @@ mod tests {
         let pred = raw.mapv(|v| v * 1.14);
         let valid = Array2::from_elem(raw.dim(), true);
         let sat = Array2::from_elem(raw.dim(), false);
-        let m = compare_frames(pred.view(), raw.view(), valid.view(), sat.view(), &CompareOptions::default()).unwrap();
+        let m = compare_frames(pred.view(), raw.view(), valid.view(), sat.view(), sat.view(), &CompareOptions::default()).unwrap();
         assert!((m.clipped_ratio - 1.14).abs() < 1e-12);
         assert!((m.log2_median - 1.14f64.log2()).abs() < 1e-12);
         assert!(m.log2_mad.abs() < 1e-12);
@@ -292,7 +296,7 @@ mod tests {
         let pred = Array2::from_shape_fn((10, 10), |(_, x)| if x < 5 { 2.0 } else { 0.55 });
         let valid = Array2::from_elem(raw.dim(), true);
         let sat = Array2::from_shape_fn((10, 10), |(_, x)| x < 5);
-        let m = compare_frames(pred.view(), raw.view(), valid.view(), sat.view(), &CompareOptions::default()).unwrap();
+        let m = compare_frames(pred.view(), raw.view(), valid.view(), sat.view(), sat.view(), &CompareOptions::default()).unwrap();
         let expected = (50.0 * 1.0 + 50.0 * 0.55) / (50.0 * 1.0 + 50.0 * 0.5);
         assert!((m.clipped_ratio - expected).abs() < 1e-12);
         assert_eq!(m.frac_sat_pred, 0.5);
@@ -308,7 +312,7 @@ mod tests {
         let pred = raw.mapv(|v| v * 1.2 * (1.0 + 0.1 * (rng.gen::<f64>() * 2.0 - 1.0)));
         let valid = Array2::from_elem(raw.dim(), true);
         let sat = Array2::from_elem(raw.dim(), false);
-        let m = compare_frames(pred.view(), raw.view(), valid.view(), sat.view(), &CompareOptions::default()).unwrap();
+        let m = compare_frames(pred.view(), raw.view(), valid.view(), sat.view(), sat.view(), &CompareOptions::default()).unwrap();
         assert!(m.ci_low < 1.2 && 1.2 < m.ci_high, "{m:?}");
         assert!(m.ci_high - m.ci_low < 0.01, "{m:?}");
     }
@@ -319,8 +323,8 @@ mod tests {
         let none = Array2::from_elem((4, 4), false);
         let all = Array2::from_elem((4, 4), true);
         let o = CompareOptions::default();
-        assert_eq!(compare_frames(z.view(), z.view(), none.view(), none.view(), &o), Err(CompareError::NoValidPixels));
-        assert_eq!(compare_frames(z.view(), z.view(), all.view(), none.view(), &o), Err(CompareError::BlackRaw));
+        assert_eq!(compare_frames(z.view(), z.view(), none.view(), none.view(), none.view(), &o), Err(CompareError::NoValidPixels));
+        assert_eq!(compare_frames(z.view(), z.view(), all.view(), none.view(), none.view(), &o), Err(CompareError::BlackRaw));
     }
 
     #[test]

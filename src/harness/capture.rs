@@ -7,7 +7,10 @@ use ndarray::{Array2, ArrayView2, Axis};
 
 use super::{load_frame, thresholds as th, LoadedFrame, RunOptions};
 use crate::compare::{self, flags, Flag};
-use crate::geometry::{render_view, CameraModel, Projection, View};
+use crate::geometry::{render_view_supersampled, CameraModel, Projection, View};
+
+/// Samples per pixel side when rendering the predicted frame.
+pub const RENDER_SUPERSAMPLING: usize = 4;
 use crate::image::{read_image, Image};
 use crate::manifest::{Capture, FrameSpec};
 use crate::photometry::exposure::{image_distance, CameraExposure, ExposureConvention, LensParameters};
@@ -205,10 +208,12 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
     let key = format!("capture.frames[{index}]");
     let loaded = load_frame(&frame.raw)?;
     let setup = setup_frame(frame, &loaded, &key)?;
-    let (view, valid) = render_view(&pano.image, &setup.camera);
+    // A camera pixel integrates the scene over its footprint: average 4×4 samples per pixel
+    // rather than point-sampling, which aliases small bright sources (+2.2 % on a clean
+    // simulated frame of a real HDRI with point sampling, see the README).
+    let (view, valid) = render_view_supersampled(&pano.image, &setup.camera, RENDER_SUPERSAMPLING);
     let valid = erode(&valid);
     let w = pano.image.colourspace.luminance_weights();
-    let view_luminance = view.pixels.map_axis(Axis(2), |px| w[0] * px[0] as f64 + w[1] * px[1] as f64 + w[2] * px[2] as f64);
     let gain = setup.exposure.luminance_gain() * 2f64.powf(-frame.nd_stops);
     let offset = setup.exposure.flare_offset();
 
@@ -244,14 +249,15 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
         };
         let scale = capture.spec.lux / e_v;
         row.scale = Some(scale);
-        let k = gain * scale;
-        let pred = view_luminance.mapv(|l| k * l + offset);
-        let metrics = compare::compare_frames(pred.view(), loaded.luminance.view(), valid.view(), loaded.saturated.view(), &opts.compare).map_err(|e| format!("{}: {e}", frame.raw.display()))?;
-        let ratio_map = compare::metrics::log2_ratio_map(pred.view(), loaded.luminance.view(), valid.view(), loaded.saturated.view(), opts.compare.noise_floor);
+        let (pred, pred_saturated) = expose_view(&view, gain * scale, offset, w);
+        let metrics = compare::compare_frames(pred.view(), loaded.luminance.view(), valid.view(), pred_saturated.view(), loaded.saturated.view(), &opts.compare)
+            .map_err(|e| format!("{}: {e}", frame.raw.display()))?;
+        let ratio_map = compare::metrics::log2_ratio_map(pred.view(), loaded.luminance.view(), valid.view(), pred_saturated.view(), loaded.saturated.view(), opts.compare.noise_floor);
         let mut fl = frame_flags.clone();
         fl.extend(flags::nd_flat_field(ratio_map.view(), frame.nd_stops, th::RADIAL_CHANGE, th::RADIAL_T));
         fl.extend(flags::meter_precision(metrics.clipped_ratio, capture.spec.meter_class));
-        fl.extend(misalignment(pred.view(), loaded.luminance.view(), valid.view(), loaded.saturated.view(), opts.compare.noise_floor));
+        let both_saturated = &pred_saturated | &loaded.saturated;
+        fl.extend(misalignment(pred.view(), loaded.luminance.view(), valid.view(), both_saturated.view(), opts.compare.noise_floor));
         fl.sort_by_key(|f| f.kind);
         fl.dedup_by_key(|f| f.kind);
         let tier = metrics.tier();
@@ -275,6 +281,27 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
         rows.push(row);
     }
     Ok(rows)
+}
+
+/// The predicted frame: each channel's normalised exposure `k·RGB + offset` (ISO 12232:2019
+/// §6.2, [`CameraExposure::luminance_gain`]) clipped at 1.0 as the sensor clips it, reduced to
+/// luminance with the panorama's weights; and where any channel saturated.
+fn expose_view(view: &Image, k: f64, offset: f64, weights: [f64; 3]) -> (Array2<f64>, Array2<bool>) {
+    let (h, w, _) = view.pixels.dim();
+    let mut lum = Array2::zeros((h, w));
+    let mut sat = Array2::from_elem((h, w), false);
+    for ((y, x), l) in lum.indexed_iter_mut() {
+        let mut any = false;
+        let mut acc = 0.0;
+        for c in 0..3 {
+            let v = k * view.pixels[(y, x, c)] as f64 + offset;
+            any |= v >= 1.0;
+            acc += weights[c] * v.min(1.0);
+        }
+        *l = acc;
+        sat[(y, x)] = any;
+    }
+    (lum, sat)
 }
 
 /// Keeps pixels whose four neighbours are valid too: a pixel on the edge of the view (a

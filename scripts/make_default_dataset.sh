@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Regenerates the bundled default dataset in datasets/default/ with `luxcheck synth`.
+# Every capture is seeded, so the output is bit-reproducible; the truth of each capture
+# (exact illuminance, injected faults, expected ratio) is in its truth.json.
+#
+#   bash scripts/make_default_dataset.sh [path/to/luxcheck]
+#
+# The two real HDRIs are CC0 Poly Haven panoramas (see datasets/README.md); they are read
+# from ../shared/data/hdri/polyhaven-1k when regenerating.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+LUX="${1:-target/release/luxcheck}"
+SHARED="${LUXCHECK_SHARED:-../shared}"
+OUT=datasets/default
+rm -rf "$OUT"
+mkdir -p "$OUT"
+# Small frames keep the dataset a few MB: 360×240 px of a 36×24 mm sensor behind a 24 mm lens.
+FRAMES=(--frame-size 360,240 --sensor-mm 36,24 --focal-length-mm 24 --view 0,25,0 --view 140,40,0)
+common=(--height 512 --quiet)
+
+# 1. Clean: CIE standard overcast sky, nothing injected. Expected: ratio 1, tier A.
+"$LUX" synth "${common[@]}" --scene cie-overcast --id clean-overcast --meter-class B --seed 11 "${FRAMES[@]}" -o "$OUT/clean-overcast"
+# 2. Global bias: the raw frames are 1/1.14 of what the camera model predicts. Expected 1.14.
+"$LUX" synth "${common[@]}" --scene gradient --id bias-1.14 --bias 0.8771929824561403 --seed 12 "${FRAMES[@]}" -o "$OUT/bias-1.14"
+# 3. A small sun the HDRI clipped at 4e7 cd/m² (true 2e8): calibration to the true lux scales
+#    the sky up to replace the lost sun energy. Expected: clipped_hdri + sun_unresolved, fail.
+"$LUX" synth "${common[@]}" --scene sun --id sun-clipped --luminance 3000 --sun-luminance 2e8 --sun-radius-deg 0.5 --sun-zenith-deg 40 --hdri-clip 4e7 --seed 13 "${FRAMES[@]}" -o "$OUT/sun-clipped"
+# 4. ND filter of 3 stops whose transmission rises by 15 % towards the corners. Expected: nd_flat_field.
+"$LUX" synth "${common[@]}" --scene gradient --id nd-flat-field --nd-stops 3 --nd-flat-field 0.15 --seed 14 "${FRAMES[@]}" -o "$OUT/nd-flat-field"
+# 5. Real HDRI (CC0), clean simulated frames. Expected: tier A.
+"$LUX" synth --quiet --hdri "$SHARED/data/hdri/polyhaven-1k/royal_esplanade_1k.hdr" --lux 20000 --id polyhaven-royal-esplanade --seed 15 "${FRAMES[@]}" -o "$OUT/polyhaven-royal-esplanade"
+# 6. Real HDRI (CC0), meter reading 8 % high, class B meter. Expected: ratio 1.08, meter_precision.
+"$LUX" synth --quiet --hdri "$SHARED/data/hdri/polyhaven-1k/venice_sunset_1k.hdr" --lux 5000 --meter-error 0.08 --meter-class B --id polyhaven-venice-sunset --seed 16 "${FRAMES[@]}" -o "$OUT/polyhaven-venice-sunset"
+du -sh "$OUT"
