@@ -1,0 +1,231 @@
+//! End-to-end tests of `luxcheck run`, `compare` and `merge-results` on the bundled default
+//! dataset. Expected values come from each capture's `truth.json` (the injected faults and the
+//! synthetic scene's exact illuminance), never from a previous luxcheck run.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{root, run_luxcheck};
+use serde_json::Value;
+
+fn dataset() -> PathBuf {
+    root().join("datasets").join("default")
+}
+
+fn run_to(dir: &Path, extra: &[&str]) -> (i32, Value, String) {
+    let out = dir.to_str().unwrap();
+    let mut args = vec!["run", "--quiet", "-o", out, "--bootstrap", "200"];
+    args.extend_from_slice(extra);
+    let (code, stdout, stderr) = run_luxcheck(&args);
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap_or_else(|e| panic!("no summary.json ({e}); stdout {stdout} stderr {stderr}"))).unwrap();
+    (code, summary, stderr)
+}
+
+fn rows<'a>(summary: &'a Value, capture: &str, method: &str) -> Vec<&'a Value> {
+    summary["rows"].as_array().unwrap().iter().filter(|r| r["capture_id"] == capture && r["method"] == method).collect()
+}
+
+fn truth(capture: &str) -> Value {
+    let p = dataset().join(capture).join("truth.json");
+    serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap()
+}
+
+fn flag_names(row: &Value) -> Vec<String> {
+    row["flags"].as_array().unwrap().iter().map(|f| f["kind"].as_str().unwrap().to_string()).collect()
+}
+
+#[test]
+fn default_dataset_verdicts_flags_and_ratios_match_the_injected_truth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (code, s, stderr) = run_to(tmp.path(), &[dataset().to_str().unwrap()]);
+    // Two captures fail their tier on purpose (bias, clipped sun): exit 1, no errors.
+    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(s["counts"]["error"], 0);
+    assert_eq!(s["counts"]["captures"], 6);
+
+    // The 14 % global bias (raw = prediction / 1.14) must come out 1.14 ± 0.5 % (the bound).
+    for r in rows(&s, "bias-1.14", "exact") {
+        let ratio = r["clipped_ratio"].as_f64().unwrap();
+        assert!((ratio / 1.14 - 1.0).abs() < 0.005, "bias ratio {ratio}");
+        assert_eq!(r["tier"], "C");
+        assert_eq!(r["verdict"], "fail");
+    }
+    // Clean capture: nothing injected, so ratio 1 within the noise (0.5 %), tier A, no image flags.
+    for r in rows(&s, "clean-overcast", "exact") {
+        let ratio = r["clipped_ratio"].as_f64().unwrap();
+        assert!((ratio - 1.0).abs() < 0.005, "clean ratio {ratio}");
+        assert_eq!(r["tier"], "A");
+        let f = flag_names(r);
+        for bad in ["sun_unresolved", "clipped_hdri", "nd_flat_field", "misaligned"] {
+            assert!(!f.contains(&bad.to_string()), "clean capture raised {bad}: {f:?}");
+        }
+    }
+    // Clipped, unresolved sun: both flags, and the ratio the truth predicts (the energy the
+    // clipped HDRI lost, re-added to the sky by calibration) within 1 %.
+    let t = truth("sun-clipped");
+    for r in rows(&s, "sun-clipped", "exact") {
+        let f = flag_names(r);
+        assert!(f.contains(&"clipped_hdri".to_string()) && f.contains(&"sun_unresolved".to_string()), "{f:?}");
+        assert_eq!(r["verdict"], "fail");
+        let frame = r["frame"].as_u64().unwrap() as usize;
+        let expected = t["frames"][frame]["expected_clipped_ratio"].as_f64().unwrap();
+        let ratio = r["clipped_ratio"].as_f64().unwrap();
+        assert!((ratio / expected - 1.0).abs() < 0.01, "sun ratio {ratio} vs truth {expected}");
+    }
+    // ND flat-field error: flagged.
+    for r in rows(&s, "nd-flat-field", "exact") {
+        assert!(flag_names(r).contains(&"nd_flat_field".to_string()), "{:?}", flag_names(r));
+    }
+    // Meter reading 8 % high with a class B (±10 %) meter: ratio 1.08 ± 0.5 %, explained by the meter.
+    for r in rows(&s, "polyhaven-venice-sunset", "exact") {
+        let ratio = r["clipped_ratio"].as_f64().unwrap();
+        assert!((ratio / 1.08 - 1.0).abs() < 0.005, "meter ratio {ratio}");
+        assert!(flag_names(r).contains(&"meter_precision".to_string()));
+        assert_eq!(r["verdict"], "pass");
+    }
+    // A clean simulated frame of a real HDRI: tier A.
+    for r in rows(&s, "polyhaven-royal-esplanade", "exact") {
+        assert_eq!(r["tier"], "A", "{r}");
+    }
+    // lagarde2016 is biased low by ~1/h (h = 512 here): its calibration scale is larger, so its
+    // ratio on the clean capture is higher than exact's by about 1/512.
+    let ex = rows(&s, "clean-overcast", "exact")[0]["clipped_ratio"].as_f64().unwrap();
+    let lg = rows(&s, "clean-overcast", "lagarde2016")[0]["clipped_ratio"].as_f64().unwrap();
+    assert!(lg > ex && (lg / ex - 1.0) < 4.0 / 512.0, "exact {ex} lagarde {lg}");
+}
+
+#[test]
+fn csv_and_json_have_the_documented_schema_and_the_html_its_sections() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, s, _) = run_to(tmp.path(), &[dataset().join("bias-1.14").to_str().unwrap(), dataset().join("clean-overcast").to_str().unwrap()]);
+    let csv_text = std::fs::read_to_string(tmp.path().join("results.csv")).unwrap();
+    let header: Vec<&str> = csv_text.lines().next().unwrap().split(',').collect();
+    for col in [
+        "capture_id", "hdri", "raw", "lux_measured", "ev_lagarde2016", "ev_exact", "scale", "f_number", "exposure_time", "iso",
+        "nd_stops", "q", "convention", "clipped_ratio", "log2_mean", "log2_median", "log2_p05", "log2_p95", "ci_low", "ci_high",
+        "frac_sat_pred", "frac_sat_raw", "tier", "verdict", "flags", "seconds",
+    ] {
+        assert!(header.contains(&col), "results.csv lacks column {col}: {header:?}");
+    }
+    assert_eq!(csv_text.lines().count(), 1 + s["rows"].as_array().unwrap().len());
+    for key in ["tool", "started", "seconds", "inputs", "parameters", "counts", "rows"] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    let html = std::fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    assert!(html.contains("id=\"c-bias-1_14\"") && html.contains("id=\"c-clean-overcast\""));
+    // Failures first: the failing capture's section comes before the passing one.
+    assert!(html.find("id=\"c-bias-1_14\"").unwrap() < html.find("id=\"c-clean-overcast\"").unwrap());
+    // Images are inlined (self-contained) and every flag is explained.
+    assert!(html.matches("data:image/png;base64,").count() >= 2 * 3 + 2);
+    assert!(html.contains("lens_defaults_used</b>:"));
+    for plot in s["rows"][0]["plots"].as_array().unwrap() {
+        assert!(tmp.path().join(plot.as_str().unwrap()).is_file(), "missing plot {plot}");
+    }
+}
+
+/// Copies one capture folder of the dataset into `dest`.
+fn copy_capture(name: &str, dest: &Path) {
+    let src = dataset().join(name);
+    std::fs::create_dir_all(dest.join("frames")).unwrap();
+    for entry in walk(&src) {
+        let rel = entry.strip_prefix(&src).unwrap();
+        std::fs::copy(&entry, dest.join(rel)).unwrap();
+    }
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[test]
+fn a_bad_manifest_and_an_undecodable_raw_become_failed_rows_and_the_run_goes_on() {
+    let input = tempfile::tempdir().unwrap();
+    copy_capture("clean-overcast", &input.path().join("good"));
+    // A manifest with an unknown key.
+    copy_capture("clean-overcast", &input.path().join("bad-key"));
+    let m = input.path().join("bad-key/capture.toml");
+    let text = std::fs::read_to_string(&m).unwrap().replace("id = \"clean-overcast\"", "id = \"bad-key\"\nshutter_angle = 180");
+    std::fs::write(&m, text).unwrap();
+    // A capture whose first raw frame is truncated.
+    copy_capture("clean-overcast", &input.path().join("truncated"));
+    let m = input.path().join("truncated/capture.toml");
+    std::fs::write(&m, std::fs::read_to_string(&m).unwrap().replace("id = \"clean-overcast\"", "id = \"truncated\"")).unwrap();
+    let dng = input.path().join("truncated/frames/frame_00.dng");
+    let bytes = std::fs::read(&dng).unwrap();
+    std::fs::write(&dng, &bytes[..bytes.len() / 3]).unwrap();
+
+    let out = tempfile::tempdir().unwrap();
+    let (code, s, stderr) = run_to(out.path(), &[input.path().to_str().unwrap()]);
+    assert_eq!(code, 2, "bad input must exit 2: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let all = s["rows"].as_array().unwrap();
+    let bad: Vec<_> = all.iter().filter(|r| r["capture_id"] == "bad-key").collect();
+    assert_eq!(bad.len(), 1);
+    let err = bad[0]["error"].as_str().unwrap();
+    assert!(err.contains("shutter_angle") && err.contains("capture.toml"), "{err}");
+    let trunc: Vec<_> = all.iter().filter(|r| r["capture_id"] == "truncated").collect();
+    let failed: Vec<_> = trunc.iter().filter(|r| r["verdict"] == "error").collect();
+    assert_eq!(failed.len(), 1, "{trunc:?}");
+    assert!(failed[0]["error"].as_str().unwrap().contains("frame_00.dng"), "{}", failed[0]["error"]);
+    // Its other frame, and the good capture, were still checked.
+    assert!(trunc.iter().any(|r| r["verdict"] == "pass"));
+    assert!(all.iter().filter(|r| r["capture_id"] == "clean-overcast").all(|r| r["verdict"] == "pass"));
+}
+
+#[test]
+fn compare_gates_regressions_and_shards_merge_into_the_full_run() {
+    let full = tempfile::tempdir().unwrap();
+    let ds = dataset();
+    let ds = ds.to_str().unwrap();
+    run_to(full.path(), &[ds, "--no-plots"]);
+    // The committed baseline of the default dataset still holds.
+    let baseline = root().join("reports/baselines/default");
+    let (code, stdout, stderr) = run_luxcheck(["compare", baseline.to_str().unwrap(), full.path().to_str().unwrap()]);
+    assert_eq!(code, 0, "default dataset moved against the committed baseline:\n{stdout}{stderr}");
+
+    // A perturbed result (ratio +1 %) is caught, named, and fails the gate.
+    let perturbed = tempfile::tempdir().unwrap();
+    let mut s: Value = serde_json::from_str(&std::fs::read_to_string(full.path().join("summary.json")).unwrap()).unwrap();
+    let r = &mut s["rows"][0];
+    let id = r["capture_id"].as_str().unwrap().to_string();
+    r["clipped_ratio"] = Value::from(r["clipped_ratio"].as_f64().unwrap() * 1.01);
+    std::fs::write(perturbed.path().join("summary.json"), s.to_string()).unwrap();
+    let (code, stdout, _) = run_luxcheck(["compare", full.path().to_str().unwrap(), perturbed.path().to_str().unwrap()]);
+    assert_eq!(code, 1, "{stdout}");
+    assert!(stdout.contains(&id) && stdout.contains("clipped_ratio"), "{stdout}");
+    // A disappeared row fails too.
+    s["rows"].as_array_mut().unwrap().pop();
+    std::fs::write(perturbed.path().join("summary.json"), s.to_string()).unwrap();
+    let (code, stdout, _) = run_luxcheck(["compare", full.path().to_str().unwrap(), perturbed.path().to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(stdout.contains("disappeared"), "{stdout}");
+
+    // Shards 0/2 and 1/2 are disjoint, together complete, and merge into the full run.
+    let (a, b, merged) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    run_to(a.path(), &[ds, "--no-plots", "--shard", "0/2"]);
+    run_to(b.path(), &[ds, "--no-plots", "--shard", "1/2"]);
+    let (_, _, stderr) = run_luxcheck(["merge-results", a.path().to_str().unwrap(), b.path().to_str().unwrap(), "-o", merged.path().to_str().unwrap()]);
+    assert!(merged.path().join("report.html").is_file(), "{stderr}");
+    let (code, stdout, _) = run_luxcheck(["compare", full.path().to_str().unwrap(), merged.path().to_str().unwrap(), "--tolerance", "0", "--abs-tolerance", "0"]);
+    assert_eq!(code, 0, "{stdout}");
+}
+
+#[test]
+fn run_errors_name_the_problem() {
+    let (code, _, stderr) = run_luxcheck(["run", "/nonexistent/folder"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("/nonexistent/folder"), "{stderr}");
+    let (code, _, stderr) = run_luxcheck(["run", "--shard", "3/2"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("0 ≤ I < N"), "{stderr}");
+}
