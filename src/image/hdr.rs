@@ -52,7 +52,7 @@ pub fn read_radiance(path: &Path) -> Result<Image, ImageError> {
             .attributes
             .insert("radiance:EXPOSURE".into(), format!("{}", meta.exposure.unwrap_or(1.0)));
     }
-    for (key, value) in meta.custom_attributes {
+    for (key, value) in meta.custom_attributes.into_iter().filter(|(k, _)| k != "FORMAT") {
         image.attributes.insert(format!("radiance:{key}"), value);
     }
     Ok(image)
