@@ -18,7 +18,7 @@ pub struct Args {
     #[arg(long, value_name = "N", value_parser = parse_positive, allow_negative_numbers = true)]
     pub f_number: f64,
     /// Exposure time t, seconds: a decimal (`0.004`) or a fraction (`1/250`).
-    #[arg(long, value_name = "T", value_parser = parse_exposure_time, allow_negative_numbers = true)]
+    #[arg(long, value_name = "T", value_parser = parse_exposure_time, allow_hyphen_values = true)]
     pub exposure_time: f64,
     /// Arithmetic ISO speed S (saturation-based).
     #[arg(long, value_name = "S", value_parser = parse_positive, allow_negative_numbers = true)]
