@@ -154,6 +154,8 @@ fn real_hdris_decode() {
         assert!(img.pixels.iter().all(|v| v.is_finite() && *v >= 0.0), "{file}");
         assert!(img.pixels.iter().any(|v| *v > 0.0), "{file} is black");
     }
+    let kerner = read_image(&data.join("hdri/openexr-ilm/KernerEnvLatLong.exr")).unwrap();
+    assert!(kerner.attributes["owner"].contains("Industrial Light & Magic"));
     // Exact agreement of the decoded values with colour-science is shown by
     // tests/oracle.rs::real_hdri_illuminance_matches_colour_hdri.
 }
@@ -218,6 +220,11 @@ fn sample_image() -> Image {
     let mut img = Image::new(pixels, Colourspace::AcesCg);
     img.attributes.insert("luxcheck:method".into(), "exact".into());
     img.attributes.insert("note".into(), "naïve UTF-8 ✓".into());
+    // Standard OpenEXR text attributes (typed fields in the exr crate) and a reserved name
+    // that describes the file itself (dropped: the writer sets it).
+    img.attributes.insert("owner".into(), "luxcheck tests".into());
+    img.attributes.insert("comments".into(), "round trip".into());
+    img.attributes.insert("compression".into(), "bogus".into());
     img
 }
 
@@ -233,6 +240,9 @@ fn float_exr_round_trip_is_bit_exact() {
     assert_eq!(back.attributes["luxcheck:colourspace"], "ACEScg");
     assert_eq!(back.attributes["luxcheck:method"], "exact");
     assert_eq!(back.attributes["note"], "naïve UTF-8 ✓");
+    assert_eq!(back.attributes["owner"], "luxcheck tests");
+    assert_eq!(back.attributes["comments"], "round trip");
+    assert!(!back.attributes.contains_key("compression"));
     // Nothing but the output is left in the folder (the temporary file was renamed).
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }

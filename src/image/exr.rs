@@ -98,6 +98,23 @@ fn choose_channels(names: &[String]) -> Option<ChannelChoice> {
     None
 }
 
+/// Standard OpenEXR text attributes the `exr` crate keeps in typed fields (they cannot be
+/// written as custom attributes), by their names in the file.
+type TextField = fn(&mut LayerAttributes) -> &mut Option<Text>;
+const STANDARD_TEXT_ATTRIBUTES: [(&str, TextField); 7] = [
+    ("owner", |a| &mut a.owner),
+    ("comments", |a| &mut a.comments),
+    ("capDate", |a| &mut a.capture_date),
+    ("software", |a| &mut a.software_name),
+    ("renderingTransform", |a| &mut a.rendering_transform_name),
+    ("lookModTransform", |a| &mut a.look_modification_transform_name),
+    ("wrapmodes", |a| &mut a.wrap_mode_name),
+];
+
+fn is_reserved_attribute(name: &str) -> bool {
+    ::exr::meta::header::standard_names::ALL.iter().any(|n| *n == name.as_bytes())
+}
+
 fn text_to_string(text: &Text) -> String {
     String::from_utf8_lossy(text.as_slice()).into_owned()
 }
@@ -312,8 +329,9 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
             attributes.insert(text_to_string(name), text_to_string(text));
         }
     }
-    for (name, value) in [("owner", &own.owner), ("comments", &own.comments), ("capDate", &own.capture_date)] {
-        if let Some(text) = value {
+    let mut standard = own.clone();
+    for (name, field) in STANDARD_TEXT_ATTRIBUTES {
+        if let Some(text) = field(&mut standard) {
             attributes.insert(name.to_string(), text_to_string(text));
         }
     }
@@ -372,9 +390,15 @@ pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), Im
 
     let mut layer_attributes = LayerAttributes::default();
     for (key, value) in &image.attributes {
-        layer_attributes
-            .other
-            .insert(string_to_text(key), AttributeValue::Text(string_to_text(value)));
+        if let Some((_, field)) = STANDARD_TEXT_ATTRIBUTES.iter().find(|(name, _)| name == key) {
+            *field(&mut layer_attributes) = Some(string_to_text(value));
+        } else if !is_reserved_attribute(key) {
+            layer_attributes
+                .other
+                .insert(string_to_text(key), AttributeValue::Text(string_to_text(value)));
+        }
+        // Other reserved names (`channels`, `compression`, …) describe the file being written
+        // and are set by the writer itself.
     }
     layer_attributes.other.insert(
         string_to_text(COLOURSPACE_ATTRIBUTE),
