@@ -138,18 +138,98 @@ impl ExifExposure {
 /// length. Errors name the file: it is missing, a directory, empty, or holds no EXIF.
 pub fn read_exif_exposure(path: &Path) -> Result<ExifExposure, RawError> {
     let bytes = super::read_file_bytes(path)?;
-    exif_exposure_from_bytes(path, bytes)
+    exif_exposure_from_bytes(path, &bytes)
 }
 
 /// [`read_exif_exposure`] on bytes already read from `path` (the path is only used in errors).
-pub fn exif_exposure_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<ExifExposure, RawError> {
-    let exif = parse_exif(path, bytes)?;
-    Ok(exposure_from_exif(&exif))
+pub fn exif_exposure_from_bytes(path: &Path, bytes: &[u8]) -> Result<ExifExposure, RawError> {
+    let mut out = match parse_exif(path, bytes) {
+        // Some raw containers (RW2) keep part of their Exif IFD only in an embedded JPEG preview.
+        Ok(exif) => match exposure_from_exif(&exif) {
+            e if e.f_number.is_none()
+                || e.exposure_time.is_none()
+                || e.iso.is_none()
+                || e.focal_length_mm.is_none()
+                || e.focal_length_35mm.is_none() =>
+            {
+                match scan_embedded_tiff(bytes) {
+                    Some(embedded) => merge(e, embedded),
+                    None => e,
+                }
+            }
+            e => e,
+        },
+        Err(e) => scan_embedded_tiff(bytes).ok_or(e)?,
+    };
+    out.warnings.extend(missing_exposure_warnings(
+        out.f_number.is_some(),
+        out.exposure_time.is_some(),
+        out.iso.is_some() || out.recommended_exposure_index.is_some() || out.iso_speed.is_some(),
+        out.focal_length_mm.is_some(),
+        "EXIF",
+    ));
+    Ok(out)
+}
+
+/// How far into a file [`scan_embedded_tiff`] looks, and how many blocks it reads.
+const EMBEDDED_SCAN_BYTES: usize = 4 << 20;
+const EMBEDDED_SCAN_BLOCKS: usize = 8;
+/// Bytes of an embedded TIFF block handed to the parser (its IFDs sit near its start).
+const EMBEDDED_BLOCK_BYTES: usize = 1 << 20;
+
+/// EXIF of containers that are not TIFF-based themselves but embed TIFF/EXIF blocks
+/// (Minolta MRW "TTW" block, the JPEG preview of Fujifilm RAF, Canon CR3 "CMT" boxes,
+/// Sigma DP-series X3F): every little- or big-endian TIFF header in the first 4 MiB that
+/// parses is read, and the first value found for each field wins.
+fn scan_embedded_tiff(bytes: &[u8]) -> Option<ExifExposure> {
+    let end = bytes.len().min(EMBEDDED_SCAN_BYTES);
+    let mut merged: Option<ExifExposure> = None;
+    let mut blocks = 0;
+    let mut reader = exif::Reader::new();
+    reader.continue_on_error(true);
+    for pos in 1..end.saturating_sub(8) {
+        let head = &bytes[pos..pos + 4];
+        if head != b"II*\0" && head != b"MM\0*" {
+            continue;
+        }
+        let Ok(exif) = reader
+            .read_raw(bytes[pos..bytes.len().min(pos + EMBEDDED_BLOCK_BYTES)].to_vec())
+            .or_else(|e| e.distill_partial_result(|_| {}))
+        else {
+            continue;
+        };
+        if exif.fields().next().is_none() {
+            continue;
+        }
+        let found = exposure_from_exif(&exif);
+        merged = Some(match merged {
+            None => found,
+            Some(m) => merge(m, found),
+        });
+        blocks += 1;
+        if blocks == EMBEDDED_SCAN_BLOCKS {
+            break;
+        }
+    }
+    merged
+}
+
+/// `first` with its missing fields taken from `second`.
+fn merge(first: ExifExposure, second: ExifExposure) -> ExifExposure {
+    macro_rules! pick {
+        ($($f:ident),*) => { ExifExposure { $( $f: first.$f.or(second.$f), )* warnings: first.warnings } };
+    }
+    pick!(
+        f_number, exposure_time, iso, sensitivity_type, standard_output_sensitivity, recommended_exposure_index,
+        iso_speed, iso_speed_latitude_yyy, iso_speed_latitude_zzz, focal_length_mm, focal_length_35mm,
+        focal_plane_x_resolution, focal_plane_y_resolution, focal_plane_resolution_unit, make, model, lens,
+        capture_time, orientation
+    )
 }
 
 /// Parses EXIF from a container. TIFF variants with a non-standard magic number
 /// (Panasonic RW2 "IIU\0", Olympus ORF "IIRO"/"IIRS"/"MMOR") are read as TIFF.
-fn parse_exif(path: &Path, mut bytes: Vec<u8>) -> Result<exif::Exif, RawError> {
+fn parse_exif(path: &Path, bytes: &[u8]) -> Result<exif::Exif, RawError> {
     let no_exif = |reason: String| RawError::NoExif {
         path: path.to_path_buf(),
         reason,
@@ -160,6 +240,7 @@ fn parse_exif(path: &Path, mut bytes: Vec<u8>) -> Result<exif::Exif, RawError> {
     let tiff_variant = bytes.len() >= 8
         && matches!(&bytes[0..4], b"IIU\0" | b"IIRO" | b"IIRS" | b"MMOR");
     if tiff_variant {
+        let mut bytes = bytes.to_vec();
         if bytes[0] == b'I' {
             bytes[2] = 0x2A;
             bytes[3] = 0;
@@ -255,14 +336,6 @@ fn exposure_from_exif(exif: &exif::Exif) -> ExifExposure {
         orientation: uint(Tag::Orientation).map(|v| v as u16),
         warnings,
     };
-    let mut out = out;
-    out.warnings.extend(missing_exposure_warnings(
-        out.f_number.is_some(),
-        out.exposure_time.is_some(),
-        out.iso.is_some() || out.recommended_exposure_index.is_some() || out.iso_speed.is_some(),
-        out.focal_length_mm.is_some(),
-        "EXIF",
-    ));
     out
 }
 

@@ -221,7 +221,7 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
 fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata {
     let mut md = RawMetadata::empty(path, kind.to_string());
     match kind {
-        "JPEG" | "PNG" | "TIFF" => match exif_exposure_from_bytes(path, bytes.to_vec()) {
+        "JPEG" | "PNG" | "TIFF" => match exif_exposure_from_bytes(path, bytes) {
             Ok(exif) => apply_exif(&mut md, &exif, true),
             Err(e) => {
                 md.warnings.push(format!("{}", strip_path(&e.to_string(), path)));
@@ -300,7 +300,7 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
         Err(e) => md.warnings.push(format!("rawler could not read the metadata: {}", strip_path(&e.to_string(), path))),
     }
     // 2. kamadak-exif: the file's own strings for make/model, and anything rawler lacked.
-    let exif = exif_exposure_from_bytes(path, bytes.to_vec()).ok();
+    let exif = exif_exposure_from_bytes(path, bytes).ok();
     if let Some(exif) = &exif {
         for (name, ours, theirs) in [
             ("f_number", md.f_number, exif.f_number),
