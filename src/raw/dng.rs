@@ -3,11 +3,10 @@
 //! white levels, a 2×2 Bayer pattern, ColorMatrix1 (D65), AsShotNeutral and an Exif IFD
 //! with the exposure settings.
 //!
-//! The writer is hand-written (≈200 lines) rather than built on the `tiff` crate's encoder,
-//! whose image API derives PhotometricInterpretation from a colour type (no CFA = 32803)
-//! and offers no direct way to place an Exif sub-IFD pointer in the image directory. The
-//! `tiff` crate is used instead as an independent *reader* in the round-trip tests; rawler
-//! and rawpy/LibRaw read these files too (see `scripts/crosscheck_rawpy.py`).
+//! The writer is hand-written (≈200 lines) rather than built on the `tiff` crate, whose
+//! image encoder derives PhotometricInterpretation from a colour type (it has no CFA =
+//! 32803) and whose decoder refuses CFA files. Round trips are checked with rawler, a
+//! minimal reader in `tests/raw_dng.rs`, and rawpy/LibRaw (`scripts/crosscheck_rawpy.py`).
 
 use std::io::Write;
 use std::path::Path;
