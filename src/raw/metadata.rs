@@ -201,10 +201,16 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
     }
     match open_raw(path, bytes.clone()) {
         Ok(raw) => Ok(load_raw(path, &bytes, &raw)),
-        Err(RawError::UnsupportedFormat { reason, .. }) if content.is_some() => {
-            let kind = content.unwrap_or_default();
-            let _ = reason;
-            Ok((load_image_file(path, &bytes, kind), None))
+        // A TIFF-like file that rawler cannot open but whose name says raw is a damaged raw,
+        // not a TIFF image.
+        Err(RawError::UnsupportedFormat { reason, .. }) if has_raw_extension(path).is_some() => {
+            Err(RawError::Decode {
+                path: path.to_path_buf(),
+                message: format!("not a readable {} raw file: {reason}", has_raw_extension(path).unwrap_or_default()),
+            })
+        }
+        Err(RawError::UnsupportedFormat { .. }) if content.is_some() => {
+            Ok((load_image_file(path, &bytes, content.unwrap_or_default()), None))
         }
         Err(RawError::UnsupportedFormat { reason, .. }) => Err(RawError::UnsupportedFormat {
             path: path.to_path_buf(),
