@@ -17,6 +17,7 @@ pub mod merge_results;
 pub mod run;
 pub mod sweep;
 pub mod synth;
+pub mod write_test_dng;
 
 /// Exit code: everything checked passed.
 pub const EXIT_OK: u8 = 0;
@@ -68,6 +69,9 @@ pub enum Command {
     Compare(compare::Args),
     /// Join the outputs of sharded runs into one report.
     MergeResults(merge_results::Args),
+    /// Wrap 16-bit samples in a DNG (for cross-checks with other raw readers).
+    #[command(hide = true)]
+    WriteTestDng(write_test_dng::Args),
 }
 
 /// Settings shared by every subcommand.
@@ -120,6 +124,7 @@ pub fn run(cli: Cli) -> u8 {
         Command::Run(a) => run::run(a, global),
         Command::Compare(a) => compare::run(a, global),
         Command::MergeResults(a) => merge_results::run(a, global),
+        Command::WriteTestDng(a) => write_test_dng::run(a, global),
     };
     match result {
         Ok(outcome) => {

@@ -61,6 +61,30 @@ impl Rational {
     }
 }
 
+impl std::str::FromStr for Rational {
+    type Err = String;
+
+    /// Parses `"1/250"`, `"28/10"`, `"2.8"` (→ 28/10) or `"8"` exactly (no float rounding).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let s = s.trim();
+        let bad = || format!("`{s}` is not a rational: expected e.g. 1/250, 2.8 or 8");
+        if let Some((n, d)) = s.split_once('/') {
+            let num: i64 = n.trim().parse().map_err(|_| bad())?;
+            let den: i64 = d.trim().parse().map_err(|_| bad())?;
+            return if den == 0 { Err(format!("`{s}` has a zero denominator")) } else { Ok(Self::new(num, den)) };
+        }
+        let (int, frac) = s.split_once('.').unwrap_or((s, ""));
+        if frac.len() > 9 || !frac.chars().all(|c| c.is_ascii_digit()) {
+            return Err(bad());
+        }
+        let den = 10i64.pow(frac.len() as u32);
+        let whole: i64 = if int.is_empty() { 0 } else { int.parse().map_err(|_| bad())? };
+        let part: i64 = if frac.is_empty() { 0 } else { frac.parse().map_err(|_| bad())? };
+        let sign = if int.starts_with('-') { -1 } else { 1 };
+        Ok(Self::new(whole * den + sign * part, den))
+    }
+}
+
 impl std::fmt::Display for Rational {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}/{}", self.num, self.den)
@@ -379,6 +403,16 @@ mod tests {
         assert_eq!(Rational::approximate(8.0), Rational::new(8, 1));
         assert_eq!(Rational::approximate(1.0 / 3.0), Rational::new(1, 3));
         assert_eq!(Rational::approximate(0.3).value(), 0.3);
+    }
+
+    #[test]
+    fn parse_keeps_what_was_written() {
+        assert_eq!("1/250".parse::<Rational>(), Ok(Rational::new(1, 250)));
+        assert_eq!("2.8".parse::<Rational>(), Ok(Rational::new(28, 10)));
+        assert_eq!("8".parse::<Rational>(), Ok(Rational::new(8, 1)));
+        assert_eq!("-0.5".parse::<Rational>(), Ok(Rational::new(-5, 10)));
+        assert!("1/0".parse::<Rational>().is_err());
+        assert!("f/8".parse::<Rational>().is_err());
     }
 
     #[test]
