@@ -201,10 +201,16 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
     }
     match open_raw(path, bytes.clone()) {
         Ok(raw) => Ok(load_raw(path, &bytes, &raw)),
-        Err(RawError::UnsupportedFormat { reason, .. }) if content.is_some() => {
-            let kind = content.unwrap_or_default();
-            let _ = reason;
-            Ok((load_image_file(path, &bytes, kind), None))
+        // A TIFF-like file that rawler cannot open but whose name says raw is a damaged raw,
+        // not a TIFF image.
+        Err(RawError::UnsupportedFormat { reason, .. }) if has_raw_extension(path).is_some() => {
+            Err(RawError::Decode {
+                path: path.to_path_buf(),
+                message: format!("not a readable {} raw file: {reason}", has_raw_extension(path).unwrap_or_default()),
+            })
+        }
+        Err(RawError::UnsupportedFormat { .. }) if content.is_some() => {
+            Ok((load_image_file(path, &bytes, content.unwrap_or_default()), None))
         }
         Err(RawError::UnsupportedFormat { reason, .. }) => Err(RawError::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -221,7 +227,7 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
 fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata {
     let mut md = RawMetadata::empty(path, kind.to_string());
     match kind {
-        "JPEG" | "PNG" | "TIFF" => match exif_exposure_from_bytes(path, bytes.to_vec()) {
+        "JPEG" | "PNG" | "TIFF" => match exif_exposure_from_bytes(path, bytes) {
             Ok(exif) => apply_exif(&mut md, &exif, true),
             Err(e) => {
                 md.warnings.push(format!("{}", strip_path(&e.to_string(), path)));
@@ -300,7 +306,7 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
         Err(e) => md.warnings.push(format!("rawler could not read the metadata: {}", strip_path(&e.to_string(), path))),
     }
     // 2. kamadak-exif: the file's own strings for make/model, and anything rawler lacked.
-    let exif = exif_exposure_from_bytes(path, bytes.to_vec()).ok();
+    let exif = exif_exposure_from_bytes(path, bytes).ok();
     if let Some(exif) = &exif {
         for (name, ours, theirs) in [
             ("f_number", md.f_number, exif.f_number),
