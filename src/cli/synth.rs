@@ -61,7 +61,7 @@ pub struct Args {
     pub height: usize,
     /// A frame's view as YAW,PITCH,ROLL degrees; repeat for several frames
     /// (default: two rectilinear views and a zenith fisheye).
-    #[arg(long = "view", value_name = "YAW,PITCH,ROLL")]
+    #[arg(long = "view", value_name = "YAW,PITCH,ROLL", allow_hyphen_values = true)]
     pub views: Vec<String>,
     /// Lens projection of --view frames.
     #[arg(long, default_value = "rectilinear")]
