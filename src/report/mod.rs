@@ -1,1 +1,3 @@
 //! (stage `report`: see the design doc; filled in by its issue.)
+
+pub mod chart;

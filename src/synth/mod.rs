@@ -15,6 +15,7 @@ pub mod camera;
 pub mod capture;
 pub mod quadrature;
 pub mod scenes;
+pub mod sweep;
 
 
 pub use camera::{simulate_frame, Faults, NdFilter, Sensor, SimulatedFrame};

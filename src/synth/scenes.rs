@@ -467,6 +467,44 @@ impl Scene {
         }
     }
 
+    /// Σ_k L(j, k) of every row of the h-row, 2h-column panorama [`Self::render_with`] would
+    /// write, in f64 and without storing the image (per-row values, the sun's coverage list, or
+    /// per-pixel averages of the CIE clear sky summed row by row).
+    pub fn row_sums(&self, height: usize, rendering: SunRendering) -> Result<Vec<f64>, SynthError> {
+        self.validate()?;
+        if height < 2 {
+            return Err(SynthError::invalid("height", height as f64, "at least 2 rows"));
+        }
+        let width = 2 * height;
+        if let Some(rows) = self.row_values(height) {
+            return Ok(rows.into_iter().map(|v| v * width as f64).collect());
+        }
+        Ok(match self {
+            Self::Sun { sky_luminance, sun } => {
+                let mut sums = vec![sky_luminance * width as f64; height];
+                for (j, _, c) in sun_coverage(sun, height, width, rendering).0 {
+                    sums[j] += sun.luminance * c;
+                }
+                sums
+            }
+            Self::Cie(cie) => {
+                let scene = *self;
+                (0..height)
+                    .into_par_iter()
+                    .map(|j| {
+                        if 2 * j >= height {
+                            return cie.ground_luminance * width as f64;
+                        }
+                        (0..width)
+                            .map(|k| pixel_average(j, k, height, width, 4, true, &|t, p| scene.luminance(t.min(PI / 2.0 - 1e-12), p)))
+                            .sum()
+                    })
+                    .collect()
+            }
+            _ => unreachable!("row-constant scenes are handled above"),
+        })
+    }
+
     /// Renders the scene as an equirectangular panorama of `height` rows and 2·`height`
     /// columns (linear sRGB, R = G = B = L in cd/m²), following the module's pixel rule.
     ///
@@ -474,6 +512,11 @@ impl Scene {
     /// `luxcheck:scene`, `luxcheck:exact_lux`, `luxcheck:exact_lux_error_bound`,
     /// `luxcheck:exact_lux_method`, and for sun scenes `luxcheck:sun_sampling_correction`.
     pub fn render(&self, height: usize) -> Result<Image, SynthError> {
+        self.render_with(height, SunRendering::Coverage)
+    }
+
+    /// [`Self::render`] with a choice of sun rendering (the sweeps compare point sampling).
+    pub fn render_with(&self, height: usize, rendering: SunRendering) -> Result<Image, SynthError> {
         self.validate()?;
         if height < 2 {
             return Err(SynthError::invalid("height", height as f64, "at least 2 rows"));
@@ -491,7 +534,7 @@ impl Scene {
             Self::Cie(cie) => render_cie_clear(cie, &mut values),
             Self::Sun { sky_luminance, sun } => {
                 values.fill(*sky_luminance);
-                correction = Some(add_sun_disc(sun, &mut values));
+                correction = Some(add_sun_disc(sun, &mut values, rendering));
             }
             _ => unreachable!("row-constant scenes are handled above"),
         }
@@ -620,10 +663,20 @@ fn sun_pixel_coverage(j: usize, k: usize, h: usize, w: usize, n: usize, s: [f64;
     (covered / (n as f64 * total)).clamp(0.0, 1.0)
 }
 
-/// Adds the disc's coverage-weighted luminance to `values`; returns the factor that made the
-/// upper-hemisphere sum equal the disc's exact illuminance (1 when sampling was exact).
-fn add_sun_disc(sun: &SunDisc, values: &mut ndarray::Array2<f64>) -> f64 {
-    let (h, w) = values.dim();
+/// How the sun disc is turned into pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SunRendering {
+    /// Each pixel's exact (cos-weighted) coverage, rescaled to the disc's exact illuminance.
+    #[default]
+    Coverage,
+    /// Naive point sampling: a pixel is all sun if its centre is inside the disc, else sky.
+    PointSampled,
+}
+
+/// The pixels (row, column, coverage ∈ (0, 1]) the disc touches in an (h, w) panorama, and the
+/// factor applied to the coverage of rows above the horizon so that their sum equals the
+/// disc's exact illuminance (1 for point sampling, which is not corrected).
+pub fn sun_coverage(sun: &SunDisc, h: usize, w: usize, rendering: SunRendering) -> (Vec<(usize, usize, f64)>, f64) {
     let alpha = sun.radius_deg.to_radians();
     let ts = sun.zenith_deg.to_radians();
     let s = sun.direction();
@@ -659,7 +712,13 @@ fn add_sun_disc(sun: &SunDisc, values: &mut ndarray::Array2<f64>) -> f64 {
                 let d = equirect_direction(tc, pc);
                 let delta = (d[0] * s[0] + d[1] * s[1] + d[2] * s[2]).clamp(-1.0, 1.0).acos();
                 let radius = (band / 2.0).hypot(t0.sin().max(t1.sin()).max(if t0 < PI / 2.0 && t1 > PI / 2.0 { 1.0 } else { 0.0 }) * dphi / 2.0);
-                let c = if delta - radius > alpha {
+                let c = if rendering == SunRendering::PointSampled {
+                    if delta <= alpha {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                } else if delta - radius > alpha {
                     0.0
                 } else if delta + radius < alpha {
                     1.0
@@ -671,13 +730,27 @@ fn add_sun_disc(sun: &SunDisc, values: &mut ndarray::Array2<f64>) -> f64 {
             .collect();
         coverage.extend(pix);
     }
+    if rendering == SunRendering::PointSampled {
+        return (coverage, 1.0);
+    }
     let row_w = exact_row_weights(h, w);
     let rendered: f64 = coverage.iter().map(|&(j, _, c)| row_w[j] * c).sum::<f64>();
     let (target, _) = sun_disc_illuminance(alpha, ts);
     let correction = if rendered > 0.0 && target > 0.0 { target / rendered } else { 1.0 };
+    for (j, _, c) in coverage.iter_mut() {
+        if 2 * *j < h {
+            *c *= correction;
+        }
+    }
+    (coverage, correction)
+}
+
+/// Adds the disc's coverage-weighted luminance to `values`; returns the coverage correction.
+fn add_sun_disc(sun: &SunDisc, values: &mut ndarray::Array2<f64>, rendering: SunRendering) -> f64 {
+    let (h, w) = values.dim();
+    let (coverage, correction) = sun_coverage(sun, h, w, rendering);
     for (j, k, c) in coverage {
-        let scale = if 2 * j < h { correction } else { 1.0 };
-        values[[j, k]] += sun.luminance * c * scale;
+        values[[j, k]] += sun.luminance * c;
     }
     correction
 }
