@@ -6,6 +6,7 @@
 //! this module only formats them, and `compare`/`merge-results` read them back from
 //! `summary.json`.
 
+pub mod chart;
 pub mod csv_out;
 pub mod html;
 pub mod plots;
