@@ -1,1 +1,153 @@
-//! LDR frames (JPEG/PNG/TIFF): linearisation by the sRGB curve, a gamma, or an hdrgen `.rsp` response.
+//! LDR and linear frames for bracket merging: pixels of JPEG/PNG/TIFF files decoded with
+//! the `image` crate and kept in their stored integer type (no float copy of the frame),
+//! and the frame's exposure (f-number, exposure time, ISO) from its EXIF block.
+//! Linearisation (sRGB curve, gamma, hdrgen `.rsp`) is applied per value by
+//! [`crate::merge::Response`] while merging.
+
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+
+/// Errors reading an LDR frame or its exposure; each names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum LdrError {
+    /// The file could not be opened.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The pixels could not be decoded.
+    #[error("{path}: cannot decode image: {message}")]
+    Decode { path: PathBuf, message: String },
+    /// The file has no usable EXIF exposure field.
+    #[error("{path}: EXIF field {field} is missing or invalid ({detail}); pass --{flag} to give it")]
+    MissingExposure {
+        path: PathBuf,
+        field: &'static str,
+        flag: &'static str,
+        detail: String,
+    },
+}
+
+/// Pixel values as stored in the file, interleaved RGB, row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StoredPixels {
+    /// 8-bit code values (value / 255 is the encoded signal).
+    U8(Vec<u8>),
+    /// 16-bit code values (value / 65535).
+    U16(Vec<u16>),
+    /// Float values as stored (linear frames: 1.0 = white level).
+    F32(Vec<f32>),
+}
+
+impl StoredPixels {
+    /// Number of samples (width × height × 3).
+    pub fn len(&self) -> usize {
+        match self {
+            StoredPixels::U8(v) => v.len(),
+            StoredPixels::U16(v) => v.len(),
+            StoredPixels::F32(v) => v.len(),
+        }
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The largest code value of the storage type (255, 65535), or `None` for floats.
+    pub fn max_code(&self) -> Option<u32> {
+        match self {
+            StoredPixels::U8(_) => Some(255),
+            StoredPixels::U16(_) => Some(65535),
+            StoredPixels::F32(_) => None,
+        }
+    }
+
+    /// Encoded value of sample `i` in [0, 1] for integer storage (code / max), as stored for floats.
+    #[inline]
+    pub fn value(&self, i: usize) -> f64 {
+        match self {
+            StoredPixels::U8(v) => v[i] as f64 / 255.0,
+            StoredPixels::U16(v) => v[i] as f64 / 65535.0,
+            StoredPixels::F32(v) => v[i] as f64,
+        }
+    }
+}
+
+/// A decoded frame: its size and stored pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredFrame {
+    /// Path the frame was read from.
+    pub path: PathBuf,
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Interleaved RGB samples.
+    pub pixels: StoredPixels,
+}
+
+/// Exposure settings found in a frame's EXIF (any may be absent).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ExifExposure {
+    /// Aperture f-number N.
+    pub f_number: Option<f64>,
+    /// Exposure time t in seconds.
+    pub exposure_time: Option<f64>,
+    /// ISO speed S (EXIF PhotographicSensitivity).
+    pub iso: Option<f64>,
+}
+
+/// Decodes a JPEG, PNG or TIFF frame (by content) into its stored integer type:
+/// 8-bit files stay `u8`, 16-bit files `u16`, float TIFFs `f32`; grey is expanded to RGB
+/// and alpha dropped. The JPEG decoder is the `image` crate's (zune-jpeg).
+pub fn read_stored_frame(path: &Path) -> Result<StoredFrame, LdrError> {
+    let reader = image::ImageReader::open(path)
+        .map_err(|source| LdrError::Io { path: path.to_path_buf(), source })?
+        .with_guessed_format()
+        .map_err(|source| LdrError::Io { path: path.to_path_buf(), source })?;
+    let mut reader = reader;
+    reader.no_limits();
+    let img = reader.decode().map_err(|e| LdrError::Decode { path: path.to_path_buf(), message: e.to_string() })?;
+    let (width, height) = (img.width() as usize, img.height() as usize);
+    use image::DynamicImage as D;
+    let pixels = match img {
+        D::ImageRgb8(b) => StoredPixels::U8(b.into_raw()),
+        D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageRgba8(_) => StoredPixels::U8(img.to_rgb8().into_raw()),
+        D::ImageRgb16(b) => StoredPixels::U16(b.into_raw()),
+        D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgba16(_) => StoredPixels::U16(img.to_rgb16().into_raw()),
+        D::ImageRgb32F(b) => StoredPixels::F32(b.into_raw()),
+        other => StoredPixels::F32(other.to_rgb32f().into_raw()),
+    };
+    Ok(StoredFrame { path: path.to_path_buf(), width, height, pixels })
+}
+
+/// Reads exposure time, f-number and ISO from the EXIF block of a JPEG/TIFF/PNG
+/// (kamadak-exif; EXIF 2.32 tags 0x829A ExposureTime, 0x829D FNumber, 0x8827 ISO).
+/// A file without EXIF gives all fields `None`.
+pub fn read_exif_exposure(path: &Path) -> Result<ExifExposure, LdrError> {
+    let file = std::fs::File::open(path).map_err(|source| LdrError::Io { path: path.to_path_buf(), source })?;
+    let exif = match exif::Reader::new().read_from_container(&mut BufReader::new(file)) {
+        Ok(e) => e,
+        Err(_) => return Ok(ExifExposure::default()),
+    };
+    let rational = |tag: exif::Tag| -> Option<f64> {
+        let f = exif.get_field(tag, exif::In::PRIMARY)?;
+        match &f.value {
+            exif::Value::Rational(v) if !v.is_empty() && v[0].denom != 0 => Some(v[0].to_f64()),
+            exif::Value::SRational(v) if !v.is_empty() && v[0].denom != 0 => Some(v[0].to_f64()),
+            _ => None,
+        }
+    };
+    let iso = exif
+        .get_field(exif::Tag::PhotographicSensitivity, exif::In::PRIMARY)
+        .and_then(|f| f.value.get_uint(0))
+        .map(|v| v as f64);
+    Ok(ExifExposure {
+        f_number: rational(exif::Tag::FNumber),
+        exposure_time: rational(exif::Tag::ExposureTime),
+        iso,
+    })
+}

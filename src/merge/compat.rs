@@ -1,0 +1,220 @@
+//! colour-hdri-compatible merge: `colour_hdri.generation.image_stack_to_HDRI` (0.2.6),
+//! after Banterle et al. 2011, value for value. For frame `i` of `n` (darkest first) and
+//! each channel value `x` (decoded by the stack's decoding curve, if any):
+//!
+//! ```text
+//! d = clip(x, ε, 1)                      ε = 2.220446049250313e-16 (float64 eps)
+//! w = clip(weighting(d), ε, 1)           Debevec 1997 normalised by its max over the frame
+//! w = 1 where d ≥ 0.5 for i = 0          (darkest frame covers the highlights)
+//! w = 1 where d ≤ 0.5 for i = n − 1      (brightest frame covers the shadows)
+//! d = crf(d)                             only for camera response functions
+//! HDR = Σ w · d / L_i / Σ w              L_i = 1 / average_luminance(N, t, S)
+//! ```
+
+use ndarray::{Array2, Array3};
+use rayon::prelude::*;
+
+use super::{code_count, saturation_threshold, Frame, MergeError, MergeOptions, ModeOutput, Response};
+use crate::raw::ldr::StoredPixels;
+
+/// Float64 machine epsilon, colour's `EPSILON`.
+pub const EPSILON: f64 = f64::EPSILON;
+
+/// Rows per parallel work item.
+const ROW_BLOCK: usize = 16;
+
+/// Weight and contribution `w · d / L` of one channel value, per colour-hdri.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contribution {
+    /// Weight `w`.
+    pub weight: f64,
+    /// `w · d / L`.
+    pub weighted_value: f64,
+}
+
+/// The colour-hdri per-value rule for one channel value of frame `index` of `count`.
+/// `normaliser` is the frame's Debevec normaliser (see [`super::Weighting::normaliser`]),
+/// `l` = `1 / average_luminance`.
+#[allow(clippy::too_many_arguments)]
+pub fn contribution(
+    encoded: f64,
+    channel: usize,
+    index: usize,
+    count: usize,
+    opts: &MergeOptions,
+    normaliser: f64,
+    l: f64,
+) -> Contribution {
+    let decoded = if opts.response.is_decoding_curve() { opts.response.apply(channel, encoded) } else { encoded };
+    let d = decoded.clamp(EPSILON, 1.0);
+    let mut w = opts.weighting.weight(d, normaliser).clamp(EPSILON, 1.0);
+    if index == 0 && d >= 0.5 {
+        w = 1.0;
+    }
+    if index == count - 1 && d <= 0.5 {
+        w = 1.0;
+    }
+    let value = if opts.response.is_decoding_curve() { d } else { opts.response.apply(channel, d) };
+    Contribution { weight: w, weighted_value: w * value / l }
+}
+
+/// Clipped, decoded value whose raw weight enters the Debevec normaliser.
+fn clipped_decoded(encoded: f64, channel: usize, response: &Response) -> f64 {
+    let decoded = if response.is_decoding_curve() { response.apply(channel, encoded) } else { encoded };
+    decoded.clamp(EPSILON, 1.0)
+}
+
+/// Which integer codes occur in the frame (for normalisers without a pass over floats).
+fn codes_present(pixels: &StoredPixels, codes: usize) -> Vec<[bool; 3]> {
+    let mark = |acc: Vec<[bool; 3]>, chunk: &[u32]| {
+        let mut acc = acc;
+        for (i, &v) in chunk.iter().enumerate() {
+            acc[v as usize][i % 3] = true;
+        }
+        acc
+    };
+    let merge = |mut a: Vec<[bool; 3]>, b: Vec<[bool; 3]>| {
+        for (x, y) in a.iter_mut().zip(b) {
+            for c in 0..3 {
+                x[c] |= y[c];
+            }
+        }
+        a
+    };
+    const CHUNK: usize = 3 * 65536;
+    match pixels {
+        StoredPixels::U8(v) => v
+            .par_chunks(CHUNK)
+            .map(|c| mark(vec![[false; 3]; codes], &c.iter().map(|&x| x as u32).collect::<Vec<_>>()))
+            .reduce(|| vec![[false; 3]; codes], merge),
+        StoredPixels::U16(v) => v
+            .par_chunks(CHUNK)
+            .map(|c| mark(vec![[false; 3]; codes], &c.iter().map(|&x| x as u32).collect::<Vec<_>>()))
+            .reduce(|| vec![[false; 3]; codes], merge),
+        StoredPixels::F32(_) => vec![],
+    }
+}
+
+/// The Debevec normaliser of a frame: max raw weight over all its clipped, decoded values.
+pub(crate) fn frame_normaliser(pixels: &StoredPixels, opts: &MergeOptions) -> f64 {
+    if opts.weighting != super::Weighting::Debevec1997 {
+        return 1.0;
+    }
+    match code_count(pixels) {
+        Some(codes) => {
+            let present = codes_present(pixels, codes);
+            let max = (codes - 1) as f64;
+            let mut values = Vec::new();
+            for (code, p) in present.iter().enumerate() {
+                for (c, &is) in p.iter().enumerate() {
+                    if is {
+                        values.push(clipped_decoded(code as f64 / max, c, &opts.response));
+                    }
+                }
+            }
+            opts.weighting.normaliser(values)
+        }
+        None => {
+            let StoredPixels::F32(v) = pixels else { unreachable!() };
+            v.par_chunks(3 * 4096)
+                .map(|chunk| {
+                    opts.weighting.normaliser(chunk.iter().enumerate().map(|(i, &x)| clipped_decoded(x as f64, i % 3, &opts.response)))
+                })
+                .reduce(|| f64::NEG_INFINITY, f64::max)
+        }
+    }
+}
+
+/// Per-frame evaluator: a lookup table over integer codes, or the rule itself for floats.
+pub(crate) enum FrameEval<'a> {
+    Table(Vec<[Contribution; 3]>),
+    Direct { index: usize, count: usize, opts: &'a MergeOptions, normaliser: f64, l: f64 },
+}
+
+impl FrameEval<'_> {
+    #[inline]
+    pub(crate) fn eval(&self, pixels: &StoredPixels, i: usize) -> Contribution {
+        match (self, pixels) {
+            (FrameEval::Table(t), StoredPixels::U8(v)) => t[v[i] as usize][i % 3],
+            (FrameEval::Table(t), StoredPixels::U16(v)) => t[v[i] as usize][i % 3],
+            (FrameEval::Direct { index, count, opts, normaliser, l }, p) => {
+                contribution(p.value(i), i % 3, *index, *count, opts, *normaliser, *l)
+            }
+            _ => unreachable!("lookup tables are built for integer frames only"),
+        }
+    }
+}
+
+/// Merges frames sorted darkest first, as colour-hdri does.
+pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
+    let (w, h) = (frames[0].stored.width, frames[0].stored.height);
+    let count = frames.len();
+    let mut warnings = Vec::new();
+    let mut evals = Vec::with_capacity(count);
+    for (index, f) in frames.iter().enumerate() {
+        let normaliser = frame_normaliser(&f.stored.pixels, opts);
+        if !(normaliser > 0.0) {
+            return Err(MergeError::NoUsablePixels { path: f.stored.path.clone() });
+        }
+        let l = 1.0 / f.exposure.average_luminance();
+        let eval = match code_count(&f.stored.pixels) {
+            Some(codes) => {
+                let max = (codes - 1) as f64;
+                FrameEval::Table(
+                    (0..codes)
+                        .map(|code| [0, 1, 2].map(|c| contribution(code as f64 / max, c, index, count, opts, normaliser, l)))
+                        .collect(),
+                )
+            }
+            None => FrameEval::Direct { index, count, opts, normaliser, l },
+        };
+        evals.push(eval);
+        if has_non_positive(&f.stored.pixels, &opts.response) {
+            warnings.push(format!(
+                "{}: some channel values are ≤ 0 after decoding; they were clipped to ε as colour-hdri does",
+                f.stored.path.display()
+            ));
+        }
+    }
+    let thresholds: Vec<f64> = frames.iter().map(|f| saturation_threshold(&f.stored.pixels, opts.white_level)).collect();
+
+    let mut out = vec![0f32; w * h * 3];
+    let mut clipped = vec![false; w * h];
+    out.par_chunks_mut(ROW_BLOCK * w * 3)
+        .zip(clipped.par_chunks_mut(ROW_BLOCK * w))
+        .enumerate()
+        .for_each(|(block, (rows, clip_rows))| {
+            let start = block * ROW_BLOCK * w * 3;
+            for (k, v) in rows.iter_mut().enumerate() {
+                let i = start + k;
+                let mut num = 0.0f64;
+                let mut den = 0.0f64;
+                for (f, e) in frames.iter().zip(&evals) {
+                    let c = e.eval(&f.stored.pixels, i);
+                    num += c.weighted_value;
+                    den += c.weight;
+                }
+                *v = (num / den) as f32;
+            }
+            let px0 = block * ROW_BLOCK * w;
+            for (k, cl) in clip_rows.iter_mut().enumerate() {
+                let p = px0 + k;
+                *cl = frames.iter().zip(&thresholds).all(|(f, &t)| (0..3).any(|c| f.stored.pixels.value(3 * p + c) >= t));
+            }
+        });
+    Ok(ModeOutput {
+        pixels: Array3::from_shape_vec((h, w, 3), out).expect("shape"),
+        clipped_map: Array2::from_shape_vec((h, w), clipped).expect("shape"),
+        ghost_rejections: Array2::zeros((h, w)),
+        warnings,
+    })
+}
+
+fn has_non_positive(pixels: &StoredPixels, response: &Response) -> bool {
+    let decode = |x: f64, c: usize| if response.is_decoding_curve() { response.apply(c, x) } else { x };
+    match pixels {
+        StoredPixels::U8(v) => v.par_iter().enumerate().any(|(i, &x)| decode(x as f64 / 255.0, i % 3) <= 0.0),
+        StoredPixels::U16(v) => v.par_iter().enumerate().any(|(i, &x)| decode(x as f64 / 65535.0, i % 3) <= 0.0),
+        StoredPixels::F32(v) => v.par_iter().enumerate().any(|(i, &x)| decode(x as f64, i % 3) <= 0.0),
+    }
+}

@@ -1,0 +1,206 @@
+//! Robust merge (beyond colour-hdri):
+//!
+//! 1. **Saturation from the white level**: a frame is unusable at a pixel when any channel is at
+//!    the top code (integer frames) or at/above the white level (linear frames, 1.0 = white
+//!    level from the raw development), instead of colour-hdri's `z ≥ 0.99` after a curve.
+//!    Pixels black in all channels (code 0) are censored likewise.
+//! 2. **Noise-optimal weights** (Granados et al. 2010, *Optimal HDR reconstruction with linear
+//!    digital cameras*): frame `i` estimates `X_i = y_i · A_i` (`A_i = 12.5 N²/(t S)`) with
+//!    variance `A_i² (g y + r² + Δy²/12)` — shot noise `g y`, read noise `r`, quantisation of the
+//!    code step `Δy`; the estimate is the inverse-variance weighted mean, variances evaluated at
+//!    the robust estimate's signal (not at each noisy sample, which would bias low).
+//! 3. **Ghost rejection**: the robust start is the inverse-variance weighted median of the
+//!    frames' channel-mean estimates; a frame farther than `k σ` from it (σ including a relative
+//!    model error for response/EXIF inaccuracy) is dropped at that pixel for all channels, and
+//!    the per-pixel count of dropped frames is returned.
+//! 4. **Clipped everywhere**: pixels saturated even in the shortest exposure keep that frame's
+//!    (clipped, lower-bound) value and are mapped and counted.
+
+use ndarray::{Array2, Array3};
+use rayon::prelude::*;
+
+use super::{code_count, saturation_threshold, Frame, MergeError, MergeOptions, ModeOutput};
+use crate::raw::ldr::StoredPixels;
+
+const ROW_BLOCK: usize = 8;
+
+/// Linear value, quantisation variance, saturated and black flags of one stored value.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sample {
+    linear: f64,
+    quantisation_variance: f64,
+    saturated: bool,
+    black: bool,
+}
+
+enum Eval {
+    Table(Vec<[Sample; 3]>),
+    Direct { threshold: f64 },
+}
+
+fn build_eval(f: &Frame, opts: &MergeOptions) -> Eval {
+    match code_count(&f.stored.pixels) {
+        Some(codes) => {
+            let max = (codes - 1) as f64;
+            let lin = |code: isize, c: usize| opts.response.apply(c, (code.clamp(0, codes as isize - 1)) as f64 / max);
+            Eval::Table(
+                (0..codes)
+                    .map(|code| {
+                        [0, 1, 2].map(|c| {
+                            let k = code as isize;
+                            let step = (lin(k + 1, c) - lin(k - 1, c)) / if k == 0 || k == codes as isize - 1 { 1.0 } else { 2.0 };
+                            Sample {
+                                linear: lin(k, c),
+                                quantisation_variance: step * step / 12.0,
+                                saturated: code == codes - 1,
+                                black: code == 0,
+                            }
+                        })
+                    })
+                    .collect(),
+            )
+        }
+        None => Eval::Direct { threshold: saturation_threshold(&f.stored.pixels, opts.white_level) },
+    }
+}
+
+impl Eval {
+    #[inline]
+    fn sample(&self, pixels: &StoredPixels, i: usize, opts: &MergeOptions) -> Sample {
+        match (self, pixels) {
+            (Eval::Table(t), StoredPixels::U8(v)) => t[v[i] as usize][i % 3],
+            (Eval::Table(t), StoredPixels::U16(v)) => t[v[i] as usize][i % 3],
+            (Eval::Direct { threshold }, p) => {
+                let x = p.value(i);
+                let y = opts.response.apply(i % 3, x);
+                Sample { linear: y, quantisation_variance: 0.0, saturated: x >= *threshold, black: y <= 0.0 }
+            }
+            _ => unreachable!("lookup tables are built for integer frames only"),
+        }
+    }
+}
+
+/// Per-frame data at one pixel.
+#[derive(Clone, Copy, Default)]
+struct FramePixel {
+    rgb: [f64; 3],
+    /// Channel-mean estimate of the scene value.
+    estimate: f64,
+    quantisation_variance: f64,
+    saturated: bool,
+    black: bool,
+}
+
+/// Variance of frame `i`'s channel-mean estimate at scene signal `m`.
+#[inline]
+fn variance(m: f64, a: f64, q: f64, opts: &MergeOptions) -> f64 {
+    let y = (m / a).max(0.0);
+    let var_y = opts.noise.shot_gain * y + opts.noise.read_noise * opts.noise.read_noise + q;
+    a * a * var_y / 3.0
+}
+
+/// Weighted median of `(value, weight)` pairs (lower median on ties).
+fn weighted_median(items: &mut [(f64, f64)]) -> f64 {
+    items.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = items.iter().map(|x| x.1).sum();
+    let mut acc = 0.0;
+    for &(v, w) in items.iter() {
+        acc += w;
+        if acc >= total / 2.0 {
+            return v;
+        }
+    }
+    items.last().map(|x| x.0).unwrap_or(0.0)
+}
+
+pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
+    let (w, h) = (frames[0].stored.width, frames[0].stored.height);
+    let evals: Vec<Eval> = frames.iter().map(|f| build_eval(f, opts)).collect();
+    let gains: Vec<f64> = frames.iter().map(|f| f.exposure.average_luminance()).collect();
+    let n = frames.len();
+    let mut out = vec![0f32; w * h * 3];
+    let mut clipped = vec![false; w * h];
+    let mut rejected = vec![0u8; w * h];
+    out.par_chunks_mut(ROW_BLOCK * w * 3)
+        .zip(clipped.par_chunks_mut(ROW_BLOCK * w))
+        .zip(rejected.par_chunks_mut(ROW_BLOCK * w))
+        .enumerate()
+        .for_each(|(block, ((rows, clip_rows), rej_rows))| {
+            let mut fp = vec![FramePixel::default(); n];
+            let mut items: Vec<(f64, f64)> = Vec::with_capacity(n);
+            let px0 = block * ROW_BLOCK * w;
+            for k in 0..clip_rows.len() {
+                let p = px0 + k;
+                for (j, (f, e)) in frames.iter().zip(&evals).enumerate() {
+                    let mut d = FramePixel { black: true, ..Default::default() };
+                    let mut q = 0.0;
+                    for c in 0..3 {
+                        let s = e.sample(&f.stored.pixels, 3 * p + c, opts);
+                        d.rgb[c] = s.linear * gains[j];
+                        d.saturated |= s.saturated;
+                        d.black &= s.black;
+                        q += s.quantisation_variance;
+                    }
+                    d.quantisation_variance = q / 3.0;
+                    d.estimate = (d.rgb[0] + d.rgb[1] + d.rgb[2]) / 3.0;
+                    fp[j] = d;
+                }
+                let valid = |d: &FramePixel| !d.saturated && !d.black;
+                items.clear();
+                items.extend(fp.iter().enumerate().filter(|(_, d)| valid(d)).map(|(j, d)| {
+                    (d.estimate, 1.0 / variance(d.estimate, gains[j], d.quantisation_variance, opts))
+                }));
+                let result: [f64; 3];
+                if items.is_empty() {
+                    // No usable frame: clipped everywhere (keep the shortest exposure, a lower
+                    // bound), or black everywhere / mixed (keep the longest unsaturated one).
+                    if fp.iter().all(|d| d.saturated) {
+                        clip_rows[k] = true;
+                        result = fp[0].rgb;
+                    } else {
+                        let j = (0..n).rev().find(|&j| !fp[j].saturated).unwrap_or(0);
+                        result = fp[j].rgb;
+                    }
+                } else {
+                    let m0 = weighted_median(&mut items);
+                    let mut num = [0.0f64; 3];
+                    let mut den = 0.0f64;
+                    let mut dropped = 0u32;
+                    for (j, d) in fp.iter().enumerate() {
+                        if !valid(d) {
+                            continue;
+                        }
+                        let var = variance(m0, gains[j], d.quantisation_variance, opts);
+                        let tol = opts.ghost_relative_tolerance * m0;
+                        if (d.estimate - m0).abs() > opts.ghost_sigma * (var + tol * tol).sqrt() {
+                            dropped += 1;
+                            continue;
+                        }
+                        let wt = 1.0 / var;
+                        for c in 0..3 {
+                            num[c] += wt * d.rgb[c];
+                        }
+                        den += wt;
+                    }
+                    rej_rows[k] = dropped.min(255) as u8;
+                    result = if den > 0.0 {
+                        num.map(|v| v / den)
+                    } else {
+                        // Every frame rejected (cannot happen for the median frame itself,
+                        // but guard against rounding): fall back to the median's frame.
+                        let j = fp.iter().position(|d| valid(d) && d.estimate == m0).unwrap_or(0);
+                        fp[j].rgb
+                    };
+                }
+                for c in 0..3 {
+                    rows[3 * k + c] = result[c] as f32;
+                }
+            }
+        });
+    Ok(ModeOutput {
+        pixels: Array3::from_shape_vec((h, w, 3), out).expect("shape"),
+        clipped_map: Array2::from_shape_vec((h, w), clipped).expect("shape"),
+        ghost_rejections: Array2::from_shape_vec((h, w), rejected).expect("shape"),
+        warnings: Vec::new(),
+    })
+}
