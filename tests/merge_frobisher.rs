@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 
 use luxcheck::merge::debevec1997::{camera_response_functions_debevec1997, g_solve, log_exposure, samples_grossberg2003};
 use luxcheck::merge::Weighting;
-use luxcheck::raw::ldr::{read_exif_exposure, read_stored_frame, StoredPixels};
+use luxcheck::raw::exif::read_exif_exposure;
+use luxcheck::raw::ldr::{read_stored_frame, StoredPixels};
 
 /// Minimal `.npy` reader for little-endian float64 C-order arrays (format 1.0 / 2.0).
 fn read_npy_f64(path: &Path) -> (Vec<usize>, Vec<f64>) {
@@ -40,7 +41,7 @@ fn log_exposures(paths: &[PathBuf]) -> Vec<f64> {
         .iter()
         .map(|p| {
             let e = read_exif_exposure(p).unwrap();
-            log_exposure(e.f_number.unwrap(), e.exposure_time.unwrap(), e.iso.unwrap())
+            log_exposure(e.f_number.unwrap().value(), e.exposure_time.unwrap().value(), e.iso.unwrap() as f64)
         })
         .collect()
 }
@@ -57,10 +58,10 @@ fn stored_samples(data: &Path) -> Vec<[Vec<usize>; 3]> {
 #[test]
 fn exif_exposures_of_frobisher() {
     let Some(data) = common::shared_data_or_skip("exif_exposures_of_frobisher") else { return };
-    let times: Vec<f64> = frobisher(&data).iter().map(|p| read_exif_exposure(p).unwrap().exposure_time.unwrap()).collect();
+    let times: Vec<f64> = frobisher(&data).iter().map(|p| read_exif_exposure(p).unwrap().exposure_time.unwrap().value()).collect();
     assert_eq!(times, vec![0.125, 1.0, 8.0]); // SOURCES.md: 1/8 s, 1 s, 8 s
     let e = read_exif_exposure(&frobisher(&data)[0]).unwrap();
-    assert_eq!((e.f_number, e.iso), (Some(8.0), Some(100.0)));
+    assert_eq!((e.f_number.unwrap().value(), e.iso), (8.0, Some(100)));
 }
 
 /// g_solve fed colour-hdri's own stored samples must reproduce its stored g and lE.

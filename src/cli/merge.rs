@@ -1,12 +1,156 @@
-//! `luxcheck merge` (not implemented yet: see its issue).
+//! `luxcheck merge FRAMES… -o OUT.exr`: merge an exposure bracket into an HDR EXR.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
 
 use super::{Global, Outcome};
+use crate::image::{write_exr, ExrSample};
+use crate::merge::{self, MergeMode, MergeOptions, Response, Weighting};
 
 /// Arguments of `luxcheck merge`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The bracket's frames (JPEG/PNG/TIFF with a response, or linear EXR frames from
+    /// `luxcheck develop`); any order — they are sorted darkest first by exposure.
+    #[arg(required = true)]
+    pub frames: Vec<PathBuf>,
+    /// Output OpenEXR file (written atomically).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// `compat` = colour-hdri `image_stack_to_HDRI` value for value; `robust` = white-level
+    /// saturation, noise-optimal weights, ghost rejection, clipped-pixel report.
+    #[arg(long, default_value = "compat", value_parser = ["compat", "robust"])]
+    pub mode: String,
+    /// Weighting function of the compat mode: debevec1997, hat, normal, double-sigmoid.
+    #[arg(long, default_value = "debevec1997")]
+    pub weighting: String,
+    /// Response: `srgb`, `gamma:G`, `linear`, or an hdrgen `.rsp` file. Default: `srgb` for
+    /// 8/16-bit frames, `linear` for EXR/Radiance frames.
+    #[arg(long)]
+    pub response: Option<String>,
+    /// Exposure time(s) in seconds overriding EXIF: one for all frames or one per frame
+    /// (in the order given), comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub exposure_time: Vec<f64>,
+    /// F-number(s) overriding EXIF (one, or one per frame).
+    #[arg(long, value_delimiter = ',')]
+    pub f_number: Vec<f64>,
+    /// ISO value(s) overriding EXIF (one, or one per frame).
+    #[arg(long, value_delimiter = ',')]
+    pub iso: Vec<f64>,
+    /// Robust mode: reject a frame at a pixel beyond this many standard deviations.
+    #[arg(long, default_value_t = 4.0)]
+    pub ghost_sigma: f64,
+    /// Robust mode: relative model error added to the noise in the ghost test.
+    #[arg(long, default_value_t = 0.1)]
+    pub ghost_tolerance: f64,
+    /// Write the per-pixel count of rejected frames as an 8-bit PNG.
+    #[arg(long)]
+    pub ghost_map: Option<PathBuf>,
+    /// Write the map of pixels saturated in every frame as an 8-bit PNG (255 = clipped).
+    #[arg(long)]
+    pub clipped_map: Option<PathBuf>,
+    /// Write half floats instead of 32-bit floats.
+    #[arg(long)]
+    pub half: bool,
+}
+
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    output: &'a PathBuf,
+    mode: &'static str,
+    weighting: &'static str,
+    response: String,
+    width: usize,
+    height: usize,
+    frames: &'a [merge::FrameReport],
+    clipped_in_all_frames: usize,
+    clipped_luminance_fraction: f64,
+    ghost_pixels: usize,
+    warnings: &'a [String],
+    seconds: f64,
+}
+
+fn write_png_map(path: &PathBuf, width: usize, height: usize, data: Vec<u8>) -> anyhow::Result<()> {
+    let img = image::GrayImage::from_raw(width as u32, height as u32, data).context("map size")?;
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .with_context(|| format!("{}: cannot encode PNG", path.display()))?;
+    crate::util::atomic_write_bytes(path, &bytes).with_context(|| format!("{}: cannot write", path.display()))
+}
 
 /// Runs `luxcheck merge`.
-pub fn run(_args: &Args, _global: Global) -> anyhow::Result<Outcome> {
-    anyhow::bail!("`luxcheck merge` is not implemented yet")
+pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
+    let start = Instant::now();
+    let weighting = Weighting::from_name(&args.weighting)
+        .with_context(|| format!("--weighting `{}`: expected one of {}", args.weighting, Weighting::known_names()))?;
+    let response = match &args.response {
+        Some(spec) => Response::from_spec(spec)?,
+        None if merge::is_float_image(&args.frames[0]) => Response::Linear,
+        None => Response::Srgb,
+    };
+    let mode = if args.mode == "robust" { MergeMode::Robust } else { MergeMode::Compat };
+    for (flag, v) in [("ghost-sigma", args.ghost_sigma), ("ghost-tolerance", args.ghost_tolerance)] {
+        anyhow::ensure!(v.is_finite() && v >= 0.0, "--{flag} {v}: expected a non-negative number");
+    }
+    let opts = MergeOptions {
+        mode,
+        weighting,
+        response,
+        f_number: args.f_number.clone(),
+        exposure_time: args.exposure_time.clone(),
+        iso: args.iso.clone(),
+        ghost_sigma: args.ghost_sigma,
+        ghost_relative_tolerance: args.ghost_tolerance,
+        ..MergeOptions::default()
+    };
+    let result = merge::merge_files(&args.frames, &opts)?;
+    let sample = if args.half { ExrSample::Half } else { ExrSample::Float };
+    write_exr(&args.output, &result.image, sample)?;
+    let (w, h) = (result.image.width(), result.image.height());
+    if let Some(p) = &args.ghost_map {
+        write_png_map(p, w, h, result.ghost_rejections.iter().copied().collect())?;
+    }
+    if let Some(p) = &args.clipped_map {
+        write_png_map(p, w, h, result.clipped_map.iter().map(|&c| if c { 255 } else { 0 }).collect())?;
+    }
+    let report = Report {
+        output: &args.output,
+        mode: mode.name(),
+        weighting: weighting.name(),
+        response: opts.response.describe(),
+        width: w,
+        height: h,
+        frames: &result.frames,
+        clipped_in_all_frames: result.clipped_in_all_frames,
+        clipped_luminance_fraction: result.clipped_luminance_fraction,
+        ghost_pixels: result.ghost_pixels,
+        warnings: &result.warnings,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    let mut human = format!(
+        "merged {} frame(s) ({}×{}, mode {}, weighting {}, response {}) -> {}\n",
+        result.frames.len(),
+        w,
+        h,
+        mode.name(),
+        weighting.name(),
+        report.response,
+        args.output.display()
+    );
+    for f in &result.frames {
+        human.push_str(&format!(
+            "  {}: f/{} {} s ISO {}\n",
+            f.path.display(),
+            f.exposure.f_number,
+            f.exposure.exposure_time,
+            f.exposure.iso
+        ));
+    }
+    for warning in &result.warnings {
+        human.push_str(&format!("warning: {warning}\n"));
+    }
+    Outcome::ok(&report, human)
 }

@@ -145,8 +145,24 @@ impl FrameEval<'_> {
     }
 }
 
+/// colour-hdri only takes camera responses as tables sampled on `linspace(0, 1, n)` and
+/// interpolated linearly; a polynomial (hdrgen) response is sampled that way for compat mode,
+/// with one level per code of the frames (256 for 8-bit), or 4096 levels for float frames.
+fn as_colour_hdri_table(response: &Response, frames: &[Frame]) -> Response {
+    match response {
+        Response::Hdrgen(r) => {
+            let n = code_count(&frames[0].stored.pixels).unwrap_or(4096);
+            let values = super::weighting::linspace01(n).iter().map(|&z| [0, 1, 2].map(|c| r.evaluate(c, z))).collect();
+            Response::Table(super::ResponseTable { values })
+        }
+        other => other.clone(),
+    }
+}
+
 /// Merges frames sorted darkest first, as colour-hdri does.
 pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
+    let table_opts = MergeOptions { response: as_colour_hdri_table(&opts.response, frames), ..opts.clone() };
+    let opts = &table_opts;
     let (w, h) = (frames[0].stored.width, frames[0].stored.height);
     let count = frames.len();
     let mut warnings = Vec::new();

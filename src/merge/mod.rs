@@ -43,6 +43,12 @@ pub enum MergeError {
     /// A frame could not be read.
     #[error(transparent)]
     Frame(#[from] LdrError),
+    /// The frame's EXIF could not be read.
+    #[error("{0}; give the exposure with --f-number, --exposure-time and --iso")]
+    Exif(crate::raw::RawError),
+    /// An exposure field is neither in the EXIF nor given.
+    #[error("{path}: EXIF field {field} is missing; pass --{flag} to give it")]
+    MissingExposure { path: PathBuf, field: &'static str, flag: &'static str },
     /// A linear (float) frame could not be read.
     #[error(transparent)]
     Image(#[from] crate::image::ImageError),
@@ -231,9 +237,15 @@ pub fn merge_files(paths: &[PathBuf], opts: &MergeOptions) -> Result<MergeResult
     merge_frames(frames, opts)
 }
 
-fn is_float_image(path: &Path) -> bool {
-    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
-    matches!(ext.as_deref(), Some("exr" | "hdr" | "pic"))
+/// Whether the file is an HDR float format (OpenEXR, Radiance), by its magic bytes.
+pub fn is_float_image(path: &Path) -> bool {
+    use std::io::Read;
+    let mut magic = [0u8; 16];
+    let n = std::fs::File::open(path).and_then(|mut f| f.read(&mut magic)).unwrap_or(0);
+    matches!(
+        crate::image::ImageFormat::from_magic(&magic[..n]),
+        Some(crate::image::ImageFormat::OpenExr | crate::image::ImageFormat::Radiance)
+    )
 }
 
 fn pick(list: &[f64], i: usize) -> Option<f64> {
@@ -258,23 +270,24 @@ fn read_frame(path: &Path, index: usize, count: usize, opts: &MergeOptions) -> R
     } else {
         ldr::read_stored_frame(path)?
     };
-    let exif = ldr::read_exif_exposure(path)?;
+    let overrides = [pick(&opts.f_number, index), pick(&opts.exposure_time, index), pick(&opts.iso, index)];
+    let (f_exif, t_exif, s_exif) = if overrides.iter().all(Option::is_some) {
+        (None, None, None)
+    } else {
+        let e = crate::raw::exif::read_exif_exposure(path).map_err(MergeError::Exif)?;
+        (e.f_number.map(|r| r.value()), e.exposure_time.map(|r| r.value()), e.iso.map(|v| v as f64))
+    };
     let field = |over: Option<f64>, exif: Option<f64>, name: &'static str, flag: &'static str| -> Result<f64, MergeError> {
-        let v = over.or(exif).ok_or_else(|| LdrError::MissingExposure {
-            path: path.to_path_buf(),
-            field: name,
-            flag,
-            detail: "not in the file".into(),
-        })?;
+        let v = over.or(exif).ok_or_else(|| MergeError::MissingExposure { path: path.to_path_buf(), field: name, flag })?;
         if !(v.is_finite() && v > 0.0) {
             return Err(MergeError::BadExposure { path: path.to_path_buf(), field: name, value: v });
         }
         Ok(v)
     };
     let exposure = FrameExposure {
-        f_number: field(pick(&opts.f_number, index), exif.f_number, "FNumber", "f-number")?,
-        exposure_time: field(pick(&opts.exposure_time, index), exif.exposure_time, "ExposureTime", "exposure-time")?,
-        iso: field(pick(&opts.iso, index), exif.iso, "PhotographicSensitivity (ISO)", "iso")?,
+        f_number: field(overrides[0], f_exif, "FNumber", "f-number")?,
+        exposure_time: field(overrides[1], t_exif, "ExposureTime", "exposure-time")?,
+        iso: field(overrides[2], s_exif, "PhotographicSensitivity (ISO)", "iso")?,
     };
     Ok(Frame { stored, exposure })
 }

@@ -1,10 +1,9 @@
 //! LDR and linear frames for bracket merging: pixels of JPEG/PNG/TIFF files decoded with
 //! the `image` crate and kept in their stored integer type (no float copy of the frame),
-//! and the frame's exposure (f-number, exposure time, ISO) from its EXIF block.
+//! (exposure comes from [`crate::raw::exif::read_exif_exposure`]).
 //! Linearisation (sRGB curve, gamma, hdrgen `.rsp`) is applied per value by
 //! [`crate::merge::Response`] while merging.
 
-use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 /// Errors reading an LDR frame or its exposure; each names the file.
@@ -20,14 +19,6 @@ pub enum LdrError {
     /// The pixels could not be decoded.
     #[error("{path}: cannot decode image: {message}")]
     Decode { path: PathBuf, message: String },
-    /// The file has no usable EXIF exposure field.
-    #[error("{path}: EXIF field {field} is missing or invalid ({detail}); pass --{flag} to give it")]
-    MissingExposure {
-        path: PathBuf,
-        field: &'static str,
-        flag: &'static str,
-        detail: String,
-    },
 }
 
 /// Pixel values as stored in the file, interleaved RGB, row 0 at the top.
@@ -89,17 +80,6 @@ pub struct StoredFrame {
     pub pixels: StoredPixels,
 }
 
-/// Exposure settings found in a frame's EXIF (any may be absent).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
-pub struct ExifExposure {
-    /// Aperture f-number N.
-    pub f_number: Option<f64>,
-    /// Exposure time t in seconds.
-    pub exposure_time: Option<f64>,
-    /// ISO speed S (EXIF PhotographicSensitivity).
-    pub iso: Option<f64>,
-}
-
 /// Decodes a JPEG, PNG or TIFF frame (by content) into its stored integer type:
 /// 8-bit files stay `u8`, 16-bit files `u16`, float TIFFs `f32`; grey is expanded to RGB
 /// and alpha dropped. The JPEG decoder is the `image` crate's (zune-jpeg).
@@ -110,7 +90,9 @@ pub fn read_stored_frame(path: &Path) -> Result<StoredFrame, LdrError> {
         .map_err(|source| LdrError::Io { path: path.to_path_buf(), source })?;
     let mut reader = reader;
     reader.no_limits();
-    let img = reader.decode().map_err(|e| LdrError::Decode { path: path.to_path_buf(), message: e.to_string() })?;
+    let img = crate::image::contain_decoder_panics(|| reader.decode())
+        .map_err(|panic| LdrError::Decode { path: path.to_path_buf(), message: format!("decoder crashed: {panic}") })?
+        .map_err(|e| LdrError::Decode { path: path.to_path_buf(), message: e.to_string() })?;
     let (width, height) = (img.width() as usize, img.height() as usize);
     use image::DynamicImage as D;
     let pixels = match img {
@@ -122,32 +104,4 @@ pub fn read_stored_frame(path: &Path) -> Result<StoredFrame, LdrError> {
         other => StoredPixels::F32(other.to_rgb32f().into_raw()),
     };
     Ok(StoredFrame { path: path.to_path_buf(), width, height, pixels })
-}
-
-/// Reads exposure time, f-number and ISO from the EXIF block of a JPEG/TIFF/PNG
-/// (kamadak-exif; EXIF 2.32 tags 0x829A ExposureTime, 0x829D FNumber, 0x8827 ISO).
-/// A file without EXIF gives all fields `None`.
-pub fn read_exif_exposure(path: &Path) -> Result<ExifExposure, LdrError> {
-    let file = std::fs::File::open(path).map_err(|source| LdrError::Io { path: path.to_path_buf(), source })?;
-    let exif = match exif::Reader::new().read_from_container(&mut BufReader::new(file)) {
-        Ok(e) => e,
-        Err(_) => return Ok(ExifExposure::default()),
-    };
-    let rational = |tag: exif::Tag| -> Option<f64> {
-        let f = exif.get_field(tag, exif::In::PRIMARY)?;
-        match &f.value {
-            exif::Value::Rational(v) if !v.is_empty() && v[0].denom != 0 => Some(v[0].to_f64()),
-            exif::Value::SRational(v) if !v.is_empty() && v[0].denom != 0 => Some(v[0].to_f64()),
-            _ => None,
-        }
-    };
-    let iso = exif
-        .get_field(exif::Tag::PhotographicSensitivity, exif::In::PRIMARY)
-        .and_then(|f| f.value.get_uint(0))
-        .map(|v| v as f64);
-    Ok(ExifExposure {
-        f_number: rational(exif::Tag::FNumber),
-        exposure_time: rational(exif::Tag::ExposureTime),
-        iso,
-    })
 }
