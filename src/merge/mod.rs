@@ -17,6 +17,7 @@
 
 pub mod compat;
 pub mod debevec1997;
+pub mod fisheye;
 pub mod linalg;
 pub mod response;
 pub mod robust;
