@@ -27,14 +27,16 @@ fn panorama() -> Array3<f32> {
     Array3::from_shape_vec((HEIGHT, WIDTH, 3), data).unwrap()
 }
 
-/// The bandwidth baseline: Σ of `rows` of the buffer as f64, rows in parallel, eight
-/// accumulators per row so the loop vectorises (as the integrators do).
+/// The bandwidth baseline: Σ of `rows` of the buffer as f64, rows in parallel, with 32
+/// independent accumulators so the f32→f64 adds never wait on each other and the loop runs
+/// at memory speed (no weights, no channels: the least work a sum of this buffer can do).
 fn baseline_sum(data: &[f32], rows: usize) -> f64 {
+    const LANES: usize = 32;
     data[..rows * WIDTH * 3]
         .par_chunks(WIDTH * 3)
         .map(|row| {
-            let mut acc = [0f64; 8];
-            let chunks = row.chunks_exact(8);
+            let mut acc = [0f64; LANES];
+            let chunks = row.chunks_exact(LANES);
             let tail: f64 = chunks.remainder().iter().map(|&v| v as f64).sum();
             for c in chunks {
                 for (a, &v) in acc.iter_mut().zip(c) {
