@@ -112,7 +112,7 @@ const STANDARD_TEXT_ATTRIBUTES: [(&str, TextField); 7] = [
 ];
 
 fn is_reserved_attribute(name: &str) -> bool {
-    ::exr::meta::header::standard_names::ALL.iter().any(|n| *n == name.as_bytes())
+    ::exr::meta::header::standard_names::ALL.contains(&name.as_bytes())
 }
 
 fn text_to_string(text: &Text) -> String {
@@ -416,14 +416,14 @@ pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), Im
         let written = match sample {
             ExrSample::Float => {
                 let channels = SpecificChannels::rgb(|pos: Vec2<usize>| (at(pos, 0), at(pos, 1), at(pos, 2)));
-                let layer = Layer::new((width, height), layer_attributes.clone(), encoding.clone(), channels);
+                let layer = Layer::new((width, height), layer_attributes.clone(), encoding, channels);
                 ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
             }
             ExrSample::Half => {
                 let h = |v: f32| f16::from_f32(v);
                 let channels =
                     SpecificChannels::rgb(|pos: Vec2<usize>| (h(at(pos, 0)), h(at(pos, 1)), h(at(pos, 2))));
-                let layer = Layer::new((width, height), layer_attributes.clone(), encoding.clone(), channels);
+                let layer = Layer::new((width, height), layer_attributes.clone(), encoding, channels);
                 ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
             }
         };

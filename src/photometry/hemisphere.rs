@@ -298,7 +298,8 @@ pub fn calibration_scale<T: Sample>(
 ) -> Result<Calibration, PhotometryError> {
     super::require_positive("lux", lux)?;
     let illuminance_before = upper_hemisphere_illuminance(rgb, weights, method)?;
-    if !(illuminance_before > 0.0) {
+    if illuminance_before <= 0.0 {
+        // (Non-finite values were already rejected by the integrator.)
         return Err(PhotometryError::DegenerateIlluminance {
             method: method.name(),
             value: illuminance_before,
