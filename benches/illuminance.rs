@@ -5,7 +5,7 @@
 //!
 //! Run: `cargo bench --bench illuminance` (release). Ratios are in docs/notes/foundation.md.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{black_box, criterion_group, Criterion, Throughput};
 use luxcheck::photometry::hemisphere::upper_hemisphere_illuminance;
 use luxcheck::photometry::{Colourspace, IlluminanceMethod};
 use ndarray::Array3;
@@ -66,5 +66,50 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
+/// Interleaved min-of-N timings of the same four computations: on a shared machine, load
+/// changes between criterion's consecutive benchmarks skew their ratios; alternating the
+/// four and keeping each one's fastest round compares them under the same conditions.
+fn interleaved_ratios(rounds: usize) {
+    use std::time::Instant;
+    let pano = panorama();
+    let data = pano.as_slice().unwrap();
+    let weights = Colourspace::Srgb.luminance_weights();
+    let mut best = [f64::INFINITY; 4];
+    for _ in 0..rounds {
+        let runs: [&dyn Fn() -> f64; 4] = [
+            &|| baseline_sum(data, HEIGHT),
+            &|| baseline_sum(data, HEIGHT / 2),
+            &|| upper_hemisphere_illuminance(pano.view(), weights, IlluminanceMethod::Lagarde2016).unwrap(),
+            &|| upper_hemisphere_illuminance(pano.view(), weights, IlluminanceMethod::Exact).unwrap(),
+        ];
+        for (b, run) in best.iter_mut().zip(runs) {
+            let t = Instant::now();
+            black_box(run());
+            *b = b.min(t.elapsed().as_secs_f64());
+        }
+    }
+    let [all, upper, lagarde, exact] = best;
+    println!("interleaved best of {rounds} ({} threads), 8192x4096 RGB f32:", rayon::current_num_threads());
+    println!("  baseline sum, all rows      {:8.2} ms  ({:.1} GB/s)", all * 1e3, (data.len() * 4) as f64 / all / 1e9);
+    println!("  baseline sum, upper half    {:8.2} ms", upper * 1e3);
+    for (name, t) in [("lagarde2016", lagarde), ("exact", exact)] {
+        println!(
+            "  {name:<12}                {:8.2} ms  = {:.2}x all-rows baseline, {:.2}x upper-half baseline",
+            t * 1e3,
+            t / all,
+            t / upper
+        );
+    }
+}
+
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+fn main() {
+    // `cargo bench` passes `--bench`; skip the extra pass when criterion lists or tests benches.
+    let args: Vec<String> = std::env::args().collect();
+    if !args.iter().any(|a| a == "--list" || a == "--test") {
+        interleaved_ratios(15);
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
