@@ -188,11 +188,12 @@ fn chromaticities_of(cs: Colourspace) -> Chromaticities {
     }
 }
 
-fn samples_as_f32(samples: &FlatSamples) -> Vec<f32> {
+/// A channel's samples as f32, borrowed when they already are (no copy of large planes).
+fn samples_as_f32(samples: &FlatSamples) -> std::borrow::Cow<'_, [f32]> {
     match samples {
-        FlatSamples::F16(v) => v.iter().map(|s| s.to_f32()).collect(),
-        FlatSamples::F32(v) => v.clone(),
-        FlatSamples::U32(v) => v.iter().map(|&s| s as f32).collect(),
+        FlatSamples::F16(v) => v.iter().map(|s| s.to_f32()).collect::<Vec<_>>().into(),
+        FlatSamples::F32(v) => v.as_slice().into(),
+        FlatSamples::U32(v) => v.iter().map(|&s| s as f32).collect::<Vec<_>>().into(),
     }
 }
 

@@ -250,6 +250,32 @@ fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> 
     Ok(filled)
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decoder_panics_become_errors() {
+        let r: Result<(), String> = contain_decoder_panics(|| panic!("Can't refill bitpump"));
+        assert_eq!(r.unwrap_err(), "Can't refill bitpump");
+        let r: Result<(), String> = contain_decoder_panics(|| panic!("index {} out of range", 7));
+        assert_eq!(r.unwrap_err(), "index 7 out of range");
+        assert_eq!(contain_decoder_panics(|| 42), Ok(42));
+    }
+
+    #[test]
+    fn magic_bytes() {
+        assert_eq!(ImageFormat::from_magic(&[0x76, 0x2f, 0x31, 0x01, 2, 0]), Some(ImageFormat::OpenExr));
+        assert_eq!(ImageFormat::from_magic(b"#?RGBE\n"), Some(ImageFormat::Radiance));
+        assert_eq!(ImageFormat::from_magic(b"II*\0"), Some(ImageFormat::Tiff));
+        assert_eq!(ImageFormat::from_magic(b"MM\0*"), Some(ImageFormat::Tiff));
+        assert_eq!(ImageFormat::from_magic(b"\x89PNG\r\n"), Some(ImageFormat::Png));
+        assert_eq!(ImageFormat::from_magic(&[0xff, 0xd8, 0xff, 0xe0]), Some(ImageFormat::Jpeg));
+        assert_eq!(ImageFormat::from_magic(b"GIF89a"), None);
+        assert_eq!(ImageFormat::from_magic(b""), None);
+    }
+}
+
 /// Fails with [`ImageError::NonFinite`] (count and first position in row-major order)
 /// when any value is NaN or infinite.
 pub fn check_finite(path: &Path, pixels: &Array3<f32>) -> Result<(), ImageError> {
