@@ -56,8 +56,12 @@ fn bench(c: &mut Criterion) {
     group.sample_size(15);
     group.measurement_time(std::time::Duration::from_secs(6));
     group.throughput(Throughput::Bytes((data.len() * 4) as u64));
-    group.bench_function("baseline_sum_all_rows", |b| b.iter(|| baseline_sum(black_box(data), HEIGHT)));
-    group.bench_function("baseline_sum_upper_half", |b| b.iter(|| baseline_sum(black_box(data), HEIGHT / 2)));
+    group.bench_function("baseline_sum_all_rows", |b| {
+        b.iter(|| baseline_sum(black_box(data), HEIGHT))
+    });
+    group.bench_function("baseline_sum_upper_half", |b| {
+        b.iter(|| baseline_sum(black_box(data), HEIGHT / 2))
+    });
     for method in [IlluminanceMethod::Lagarde2016, IlluminanceMethod::Exact] {
         group.bench_function(method.name(), |b| {
             b.iter(|| upper_hemisphere_illuminance(black_box(pano.view()), weights, method).unwrap())
@@ -89,8 +93,15 @@ fn interleaved_ratios(rounds: usize) {
         }
     }
     let [all, upper, lagarde, exact] = best;
-    println!("interleaved best of {rounds} ({} threads), 8192x4096 RGB f32:", rayon::current_num_threads());
-    println!("  baseline sum, all rows      {:8.2} ms  ({:.1} GB/s)", all * 1e3, (data.len() * 4) as f64 / all / 1e9);
+    println!(
+        "interleaved best of {rounds} ({} threads), 8192x4096 RGB f32:",
+        rayon::current_num_threads()
+    );
+    println!(
+        "  baseline sum, all rows      {:8.2} ms  ({:.1} GB/s)",
+        all * 1e3,
+        (data.len() * 4) as f64 / all / 1e9
+    );
     println!("  baseline sum, upper half    {:8.2} ms", upper * 1e3);
     for (name, t) in [("lagarde2016", lagarde), ("exact", exact)] {
         println!(

@@ -30,7 +30,9 @@ fn assert_keys(map: &serde_json::Map<String, Value>, keys: &[&str]) {
 }
 
 fn num(map: &serde_json::Map<String, Value>, key: &str) -> f64 {
-    map[key].as_f64().unwrap_or_else(|| panic!("`{key}` is not a number: {map:?}"))
+    map[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("`{key}` is not a number: {map:?}"))
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -63,14 +65,20 @@ fn illuminance_json_contract_and_value() {
     let (code, out, err) = run_luxcheck(["illuminance", &s(&path), "--json"]);
     assert_eq!(code, 0, "{err}");
     let map = one_json_object(&out);
-    assert_keys(&map, &["file", "method", "colourspace", "width", "height", "illuminance_lux"]);
+    assert_keys(
+        &map,
+        &["file", "method", "colourspace", "width", "height", "illuminance_lux"],
+    );
     assert_eq!(map["method"], "exact");
     assert_eq!(map["colourspace"], "sRGB");
     assert_eq!((map["width"].as_u64(), map["height"].as_u64()), (Some(32), Some(16)));
     // The library computes the same f64 from the same pixels; JSON numbers round-trip f64 exactly.
-    let expected =
-        upper_hemisphere_illuminance(img.pixels.view(), Colourspace::Srgb.luminance_weights(), IlluminanceMethod::Exact)
-            .unwrap();
+    let expected = upper_hemisphere_illuminance(
+        img.pixels.view(),
+        Colourspace::Srgb.luminance_weights(),
+        IlluminanceMethod::Exact,
+    )
+    .unwrap();
     assert_eq!(num(&map, "illuminance_lux"), expected);
 
     // --colourspace overrides the file, case-insensitively, and changes the weights.
@@ -87,26 +95,34 @@ fn illuminance_json_contract_and_value() {
     // Human output is text, not JSON, and names the file.
     let (code, out, _) = run_luxcheck(["illuminance", &s(&path), "--method", "lagarde2016"]);
     assert_eq!(code, 0);
-    assert!(out.contains("pano.exr") && out.contains("lagarde2016") && out.contains("lx"), "{out}");
+    assert!(
+        out.contains("pano.exr") && out.contains("lagarde2016") && out.contains("lx"),
+        "{out}"
+    );
     assert!(serde_json::from_str::<Value>(out.trim()).is_err());
 }
 
 #[test]
 fn illuminance_of_real_hdris_matches_colour_hdri_through_the_cli() {
     // Same oracle as tests/oracle.rs, through the binary: 1e-9 relative.
-    let Some(data) = common::shared_data_or_skip("illuminance_of_real_hdris_matches_colour_hdri_through_the_cli") else {
+    let Some(data) = common::shared_data_or_skip("illuminance_of_real_hdris_matches_colour_hdri_through_the_cli")
+    else {
         return;
     };
-    let oracle: Value =
-        serde_json::from_str(&std::fs::read_to_string(common::root().join("tests/fixtures/colour_hdri_reference.json")).unwrap())
-            .unwrap();
+    let oracle: Value = serde_json::from_str(
+        &std::fs::read_to_string(common::root().join("tests/fixtures/colour_hdri_reference.json")).unwrap(),
+    )
+    .unwrap();
     for case in oracle["hemisphere_real"].as_array().unwrap().iter().take(3) {
         let file = data.join(case["file"].as_str().unwrap());
         for method in ["lagarde2016", "exact"] {
             let (code, out, err) = run_luxcheck(["--json", "illuminance", &s(&file), "--method", method]);
             assert_eq!(code, 0, "{err}");
             let got = num(&one_json_object(&out), "illuminance_lux");
-            assert!(rel(got, case[method].as_f64().unwrap()) < 1e-9, "{file:?} {method}: {got}");
+            assert!(
+                rel(got, case[method].as_f64().unwrap()) < 1e-9,
+                "{file:?} {method}: {got}"
+            );
         }
     }
 }
@@ -118,7 +134,18 @@ fn calibrate_writes_absolute_luminance_exr_with_its_provenance() {
     let (code, out, err) = run_luxcheck(["calibrate", &s(&path), "--lux", "12000", "--json"]);
     assert_eq!(code, 0, "{err}");
     let map = one_json_object(&out);
-    assert_keys(&map, &["file", "output", "method", "illuminance_before_lux", "lux", "scale", "colourspace"]);
+    assert_keys(
+        &map,
+        &[
+            "file",
+            "output",
+            "method",
+            "illuminance_before_lux",
+            "lux",
+            "scale",
+            "colourspace",
+        ],
+    );
     let output = PathBuf::from(map["output"].as_str().unwrap());
     assert_eq!(output, dir.path().join("studio.calibrated.exr"));
     assert_eq!(num(&map, "lux"), 12000.0);
@@ -127,14 +154,21 @@ fn calibrate_writes_absolute_luminance_exr_with_its_provenance() {
     let calibrated = read_image(&output).unwrap();
     // The written pixels are the input's × scale, rounded once to f32: their illuminance
     // equals the meter reading to f32 rounding (1.2e-7).
-    let e = upper_hemisphere_illuminance(calibrated.pixels.view(), Colourspace::Srgb.luminance_weights(), IlluminanceMethod::Exact)
-        .unwrap();
+    let e = upper_hemisphere_illuminance(
+        calibrated.pixels.view(),
+        Colourspace::Srgb.luminance_weights(),
+        IlluminanceMethod::Exact,
+    )
+    .unwrap();
     assert!(rel(e, 12000.0) < 1.2e-7, "{e}");
     let a = &calibrated.attributes;
     assert_eq!(a["luxcheck:method"], "exact");
     assert_eq!(a["luxcheck:lux"].parse::<f64>().unwrap(), 12000.0);
     assert_eq!(a["luxcheck:scale"].parse::<f64>().unwrap(), num(&map, "scale"));
-    assert_eq!(a["luxcheck:illuminance_before"].parse::<f64>().unwrap(), num(&map, "illuminance_before_lux"));
+    assert_eq!(
+        a["luxcheck:illuminance_before"].parse::<f64>().unwrap(),
+        num(&map, "illuminance_before_lux")
+    );
     assert_eq!(a["luxcheck:colourspace"], "sRGB");
     assert!(a["luxcheck:source_file"].ends_with("studio.exr"));
     assert_eq!(a["luxcheck:version"], env!("CARGO_PKG_VERSION"));
@@ -142,8 +176,18 @@ fn calibrate_writes_absolute_luminance_exr_with_its_provenance() {
     // -o, --half, --method, --colourspace.
     let out_half = dir.path().join("half.exr");
     let (code, out, err) = run_luxcheck([
-        "--json", "calibrate", &s(&path), "--lux", "500", "-o", &s(&out_half), "--half", "--method", "lagarde2016",
-        "--colourspace", "ACEScg",
+        "--json",
+        "calibrate",
+        &s(&path),
+        "--lux",
+        "500",
+        "-o",
+        &s(&out_half),
+        "--half",
+        "--method",
+        "lagarde2016",
+        "--colourspace",
+        "ACEScg",
     ]);
     assert_eq!(code, 0, "{err}");
     let map = one_json_object(&out);
@@ -151,17 +195,22 @@ fn calibrate_writes_absolute_luminance_exr_with_its_provenance() {
     assert_eq!(map["colourspace"], "ACEScg");
     let back = read_image(&out_half).unwrap();
     assert_eq!(back.colourspace, Colourspace::AcesCg);
-    let e = upper_hemisphere_illuminance(back.pixels.view(), Colourspace::AcesCg.luminance_weights(), IlluminanceMethod::Lagarde2016)
-        .unwrap();
+    let e = upper_hemisphere_illuminance(
+        back.pixels.view(),
+        Colourspace::AcesCg.luminance_weights(),
+        IlluminanceMethod::Lagarde2016,
+    )
+    .unwrap();
     // Half samples: ≤ 2⁻¹¹ relative rounding per pixel.
     assert!(rel(e, 500.0) < 5e-4, "{e}");
 }
 
 #[test]
 fn expose_matches_the_colour_hdri_oracle_through_the_cli() {
-    let oracle: Value =
-        serde_json::from_str(&std::fs::read_to_string(common::root().join("tests/fixtures/colour_hdri_reference.json")).unwrap())
-            .unwrap();
+    let oracle: Value = serde_json::from_str(
+        &std::fs::read_to_string(common::root().join("tests/fixtures/colour_hdri_reference.json")).unwrap(),
+    )
+    .unwrap();
     for (n, case) in oracle["exposure"].as_array().unwrap().iter().enumerate() {
         let i = &case["input"];
         let f = |k: &str| i[k].as_f64().unwrap().to_string();
@@ -197,8 +246,16 @@ fn expose_matches_the_colour_hdri_oracle_through_the_cli() {
         assert_keys(
             &map,
             &[
-                "q", "image_distance_m", "focal_plane_exposure_lx_s", "normalised_exposure", "saturation_luminance_cd_m2",
-                "ev100", "lagarde2014_scale", "average_luminance_cd_m2", "average_illuminance_lx", "convention",
+                "q",
+                "image_distance_m",
+                "focal_plane_exposure_lx_s",
+                "normalised_exposure",
+                "saturation_luminance_cd_m2",
+                "ev100",
+                "lagarde2014_scale",
+                "average_luminance_cd_m2",
+                "average_illuminance_lx",
+                "convention",
             ],
         );
         for (key, oracle_key) in [
@@ -221,7 +278,16 @@ fn expose_matches_the_colour_hdri_oracle_through_the_cli() {
 
 #[test]
 fn expose_accepts_fraction_exposure_times_and_defaults() {
-    let base = ["--json", "expose", "--luminance", "4000", "--f-number", "8", "--iso", "400"];
+    let base = [
+        "--json",
+        "expose",
+        "--luminance",
+        "4000",
+        "--f-number",
+        "8",
+        "--iso",
+        "400",
+    ];
     let run = |t: &str| {
         let mut a: Vec<&str> = base.to_vec();
         a.extend(["--exposure-time", t]);
@@ -245,7 +311,10 @@ fn expect_bad_input(args: &[&str], needles: &[&str]) {
     assert!(err.starts_with("error:"), "{args:?}: {err}");
     let lower = err.to_lowercase();
     for needle in needles {
-        assert!(lower.contains(&needle.to_lowercase()), "{args:?}: stderr lacks `{needle}`: {err}");
+        assert!(
+            lower.contains(&needle.to_lowercase()),
+            "{args:?}: stderr lacks `{needle}`: {err}"
+        );
     }
     for forbidden in ["panicked", "internal error", "backtrace"] {
         assert!(!lower.contains(forbidden), "{args:?}: {err}");
@@ -275,7 +344,10 @@ fn bad_image_files_exit_2_naming_the_file_and_problem() {
     }
     // NaN / infinite pixels (EXR written by OpenEXR, rows 2 and 5).
     let nan = common::root().join("tests/fixtures/exr/non_finite_float.exr");
-    expect_bad_input(&["illuminance", &s(&nan)], &["non_finite_float.exr", "non-finite", "row 2"]);
+    expect_bad_input(
+        &["illuminance", &s(&nan)],
+        &["non_finite_float.exr", "non-finite", "row 2"],
+    );
     // Missing file, directory.
     expect_bad_input(&["illuminance", &s(&d.join("nope.exr"))], &["nope.exr", "no such file"]);
     expect_bad_input(&["illuminance", &s(d)], &[&s(d), "directory"]);
@@ -295,27 +367,62 @@ fn bad_values_exit_2_naming_the_problem() {
     }
     // Black sky: illuminance 0 cannot be calibrated.
     let black = d.join("black.exr");
-    write_exr(&black, &Image::new(Array3::zeros((8, 16, 3)), Colourspace::Srgb), ExrSample::Float).unwrap();
-    expect_bad_input(&["calibrate", &s(&black), "--lux", "100"], &["black.exr", "illuminance is 0"]);
+    write_exr(
+        &black,
+        &Image::new(Array3::zeros((8, 16, 3)), Colourspace::Srgb),
+        ExrSample::Float,
+    )
+    .unwrap();
+    expect_bad_input(
+        &["calibrate", &s(&black), "--lux", "100"],
+        &["black.exr", "illuminance is 0"],
+    );
     // Not 2:1 with a method that needs it.
     let wide = d.join("wide.exr");
-    write_exr(&wide, &Image::new(Array3::ones((8, 24, 3)), Colourspace::Srgb), ExrSample::Float).unwrap();
-    expect_bad_input(&["illuminance", &s(&wide), "--method", "exact"], &["wide.exr", "width = 2 × height", "24×8"]);
-    expect_bad_input(&["calibrate", &s(&wide), "--lux", "10"], &["wide.exr", "width = 2 × height"]);
+    write_exr(
+        &wide,
+        &Image::new(Array3::ones((8, 24, 3)), Colourspace::Srgb),
+        ExrSample::Float,
+    )
+    .unwrap();
+    expect_bad_input(
+        &["illuminance", &s(&wide), "--method", "exact"],
+        &["wide.exr", "width = 2 × height", "24×8"],
+    );
+    expect_bad_input(
+        &["calibrate", &s(&wide), "--lux", "10"],
+        &["wide.exr", "width = 2 × height"],
+    );
     // Unknown colourspace, unknown method.
-    expect_bad_input(&["illuminance", &g, "--colourspace", "CIE RGB"], &["good.exr", "unknown colourspace", "CIE RGB"]);
+    expect_bad_input(
+        &["illuminance", &g, "--colourspace", "CIE RGB"],
+        &["good.exr", "unknown colourspace", "CIE RGB"],
+    );
     expect_bad_input(&["illuminance", &g, "--method", "simpson"], &["--method", "simpson"]);
     // Output that would overwrite the input.
     expect_bad_input(&["calibrate", &g, "--lux", "10", "-o", &g], &["good.exr", "overwrite"]);
     // --half beyond half range: nothing written.
     let half_out = d.join("half.exr");
-    expect_bad_input(&["calibrate", &g, "--lux", "1e9", "-o", &s(&half_out), "--half"], &["half.exr", "half-float range"]);
+    expect_bad_input(
+        &["calibrate", &g, "--lux", "1e9", "-o", &s(&half_out), "--half"],
+        &["half.exr", "half-float range"],
+    );
     assert!(!half_out.exists());
 }
 
 #[test]
 fn bad_expose_flags_exit_2_naming_the_flag() {
-    let ok = ["expose", "--luminance", "100", "--f-number", "8", "--exposure-time", "1/125", "--iso", "100"];
+    let ok = [
+        "expose",
+        "--luminance",
+        "100",
+        "--f-number",
+        "8",
+        "--exposure-time",
+        "1/125",
+        "--iso",
+        "100",
+    ];
     let with = |flag: &str, value: &str| {
         let mut a: Vec<String> = ok.iter().map(|s| s.to_string()).collect();
         if let Some(i) = a.iter().position(|x| x == flag) {

@@ -9,7 +9,9 @@ use luxcheck::photometry::hemisphere::{
 use luxcheck::photometry::{Colourspace, IlluminanceMethod, PhotometryError};
 use ndarray::Array3;
 
-const HEIGHTS: [usize; 20] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 31, 64, 99, 100, 101, 255, 512, 1001];
+const HEIGHTS: [usize; 20] = [
+    1, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 31, 64, 99, 100, 101, 255, 512, 1001,
+];
 
 fn rel(got: f64, expected: f64) -> f64 {
     (got / expected - 1.0).abs()
@@ -24,7 +26,8 @@ fn uniform_sky_gives_pi_l_at_every_size() {
         for l in [1.0f32, 0.37, 1234.5] {
             for cs in [Colourspace::Srgb, Colourspace::AcesCg, Colourspace::Bt2020] {
                 let sky = Array3::<f32>::from_elem((h, 2 * h, 3), l);
-                let e = upper_hemisphere_illuminance(sky.view(), cs.luminance_weights(), IlluminanceMethod::Exact).unwrap();
+                let e =
+                    upper_hemisphere_illuminance(sky.view(), cs.luminance_weights(), IlluminanceMethod::Exact).unwrap();
                 let expected = PI * l as f64;
                 assert!(rel(e, expected) < 1e-12, "{h}×{} L={l} {cs}: {e} vs {expected}", 2 * h);
             }
@@ -44,7 +47,10 @@ fn band_mean_cos(j: usize, h: usize) -> f64 {
 }
 
 fn cos_sky(h: usize, ground: f64) -> Array3<f64> {
-    Array3::from_shape_fn((h, 2 * h, 3), |(j, _, _)| if 2 * j < h { band_mean_cos(j, h) } else { ground })
+    Array3::from_shape_fn(
+        (h, 2 * h, 3),
+        |(j, _, _)| if 2 * j < h { band_mean_cos(j, h) } else { ground },
+    )
 }
 
 #[test]
@@ -52,8 +58,12 @@ fn cosine_sky_gives_two_thirds_pi() {
     // L = cos θ: E = 2π ∫₀^{π/2} cos²θ sin θ dθ = 2π/3. Rows hold the band means of cos θ
     // (f64 pixels, so no f32 rounding), which makes the exact method exact: 1e-12 relative.
     for h in HEIGHTS {
-        let e = upper_hemisphere_illuminance(cos_sky(h, 0.0).view(), Colourspace::Srgb.luminance_weights(), IlluminanceMethod::Exact)
-            .unwrap();
+        let e = upper_hemisphere_illuminance(
+            cos_sky(h, 0.0).view(),
+            Colourspace::Srgb.luminance_weights(),
+            IlluminanceMethod::Exact,
+        )
+        .unwrap();
         assert!(rel(e, 2.0 * PI / 3.0) < 1e-12, "h = {h}: {e}");
     }
 }
@@ -64,7 +74,12 @@ fn cosine_sky_in_f32_pixels_is_within_f32_rounding() {
     // rounding, so E is within 6e-8 of 2π/3.
     for h in [3usize, 16, 101, 512] {
         let sky = cos_sky(h, 0.0).mapv(|v| v as f32);
-        let e = upper_hemisphere_illuminance(sky.view(), Colourspace::Srgb.luminance_weights(), IlluminanceMethod::Exact).unwrap();
+        let e = upper_hemisphere_illuminance(
+            sky.view(),
+            Colourspace::Srgb.luminance_weights(),
+            IlluminanceMethod::Exact,
+        )
+        .unwrap();
         assert!(rel(e, 2.0 * PI / 3.0) < 6e-8, "h = {h}: {e}");
     }
 }
@@ -73,8 +88,10 @@ fn cosine_sky_in_f32_pixels_is_within_f32_rounding() {
 fn ground_is_ignored() {
     // Rows entirely below the horizon carry no weight: a bright ground changes nothing, bit for bit.
     for h in [2usize, 3, 16, 17] {
-        let dark = upper_hemisphere_illuminance(cos_sky(h, 0.0).view(), [0.2, 0.7, 0.1], IlluminanceMethod::Exact).unwrap();
-        let bright = upper_hemisphere_illuminance(cos_sky(h, 1.0e9).view(), [0.2, 0.7, 0.1], IlluminanceMethod::Exact).unwrap();
+        let dark =
+            upper_hemisphere_illuminance(cos_sky(h, 0.0).view(), [0.2, 0.7, 0.1], IlluminanceMethod::Exact).unwrap();
+        let bright =
+            upper_hemisphere_illuminance(cos_sky(h, 1.0e9).view(), [0.2, 0.7, 0.1], IlluminanceMethod::Exact).unwrap();
         assert_eq!(dark, bright, "h = {h}");
     }
 }
@@ -85,14 +102,19 @@ fn point_sampled_cosine_sky_converges_quadratically() {
     // integrand falls as 1/h², so quadrupling h must cut the error ~16× (allow 10×–22×),
     // and at h = 1024 it is below 1e-6 relative.
     let error = |h: usize| {
-        let sky = Array3::from_shape_fn((h, 2 * h, 3), |(j, _, _)| ((j as f64 + 0.5) * PI / h as f64).cos().max(0.0));
+        let sky = Array3::from_shape_fn((h, 2 * h, 3), |(j, _, _)| {
+            ((j as f64 + 0.5) * PI / h as f64).cos().max(0.0)
+        });
         let e = upper_hemisphere_illuminance(sky.view(), [1.0 / 3.0; 3], IlluminanceMethod::Exact).unwrap();
         rel(e, 2.0 * PI / 3.0)
     };
     let (e64, e256, e1024) = (error(64), error(256), error(1024));
     for (coarse, fine) in [(e64, e256), (e256, e1024)] {
         let ratio = coarse / fine;
-        assert!((10.0..22.0).contains(&ratio), "error ratio {ratio} ({coarse:e} → {fine:e})");
+        assert!(
+            (10.0..22.0).contains(&ratio),
+            "error ratio {ratio} ({coarse:e} → {fine:e})"
+        );
     }
     assert!(e1024 < 1e-6, "{e1024:e}");
 }
@@ -124,7 +146,10 @@ fn lagarde2016_bias_shrinks_as_one_over_height() {
         let sky = Array3::<f32>::ones((h, 2 * h, 3));
         let e = upper_hemisphere_illuminance(sky.view(), [1.0 / 3.0; 3], IlluminanceMethod::Lagarde2016).unwrap();
         let bias = 1.0 - e / PI;
-        assert!(bias > 0.0 && (0.8..1.2).contains(&(bias * h as f64)), "h = {h}: bias {bias}");
+        assert!(
+            bias > 0.0 && (0.8..1.2).contains(&(bias * h as f64)),
+            "h = {h}: bias {bias}"
+        );
     }
 }
 
@@ -166,7 +191,12 @@ fn calibrated_image_has_the_measured_illuminance() {
     ));
     for lux in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert!(matches!(
-            calibration_scale(Array3::<f32>::ones((4, 8, 3)).view(), wts, IlluminanceMethod::Exact, lux),
+            calibration_scale(
+                Array3::<f32>::ones((4, 8, 3)).view(),
+                wts,
+                IlluminanceMethod::Exact,
+                lux
+            ),
             Err(PhotometryError::InvalidParameter { name: "lux", .. })
         ));
     }
@@ -192,7 +222,11 @@ fn exact_weights_are_the_band_integrals() {
         for (j, &wt) in weights.iter().enumerate() {
             let t0 = j as f64 * PI / h as f64;
             let t1 = ((j + 1) as f64 * PI / h as f64).min(PI / 2.0);
-            let expected = if t0 >= PI / 2.0 { 0.0 } else { simpson(t0, t1) * 2.0 * PI / w as f64 };
+            let expected = if t0 >= PI / 2.0 {
+                0.0
+            } else {
+                simpson(t0, t1) * 2.0 * PI / w as f64
+            };
             assert!((wt - expected).abs() < 1e-12, "h = {h}, row {j}: {wt} vs {expected}");
         }
     }

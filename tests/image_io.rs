@@ -23,7 +23,9 @@ fn exr_fixture(name: &str) -> PathBuf {
 
 /// The fixtures' pixel formula: ((j·24 + k)·3 + c + 1) / divisor, rounded once to f32.
 fn counter(divisor: f64) -> Array3<f32> {
-    Array3::from_shape_fn((H, W, 3), |(j, k, c)| ((((j * W + k) * 3 + c + 1) as f64) / divisor) as f32)
+    Array3::from_shape_fn((H, W, 3), |(j, k, c)| {
+        ((((j * W + k) * 3 + c + 1) as f64) / divisor) as f32
+    })
 }
 
 fn assert_pixels_eq(path: &Path, got: &Array3<f32>, expected: &Array3<f32>) {
@@ -88,7 +90,12 @@ fn lossy_exr_compressions_match_openexr_decoder() {
     // Each lossy file is compared with what the OpenEXR C++ library decodes from it. The
     // `exr` crate reproduces that decode bit for bit on these files (DWAA/DWAB included,
     // though they run a float DCT), so the tolerance is zero.
-    for (name, tol) in [("b44_half", 0.0), ("pxr24_float", 0.0), ("dwaa_half", 0.0), ("dwab_float", 0.0)] {
+    for (name, tol) in [
+        ("b44_half", 0.0),
+        ("pxr24_float", 0.0),
+        ("dwaa_half", 0.0),
+        ("dwab_float", 0.0),
+    ] {
         let got = read_image(&exr_fixture(&format!("{name}.exr"))).unwrap();
         let expected = read_image(&exr_fixture(&format!("{name}.decoded.exr"))).unwrap();
         let mut worst = 0f64;
@@ -96,7 +103,10 @@ fn lossy_exr_compressions_match_openexr_decoder() {
             worst = worst.max(((*g as f64) - (*e as f64)).abs() / (*e as f64).abs().max(1e-3));
         }
         eprintln!("{name}: worst relative difference from OpenEXR {worst:e}");
-        assert!(worst <= tol, "{name}: worst relative difference from OpenEXR's decode {worst:e} > {tol:e}");
+        assert!(
+            worst <= tol,
+            "{name}: worst relative difference from OpenEXR's decode {worst:e} > {tol:e}"
+        );
     }
 }
 
@@ -135,7 +145,9 @@ fn non_finite_exr_pixels_are_reported_with_count_and_first_position() {
 
 #[test]
 fn real_hdris_decode() {
-    let Some(data) = common::shared_data_or_skip("real_hdris_decode") else { return };
+    let Some(data) = common::shared_data_or_skip("real_hdris_decode") else {
+        return;
+    };
     let files = [
         ("hdri/polyhaven-1k/blouberg_sunrise_2_1k.hdr", 512, 1024),
         ("hdri/polyhaven-1k/moonless_golf_1k.hdr", 512, 1024),
@@ -182,7 +194,9 @@ fn format_is_detected_by_content_not_name() {
 fn ldr_formats_are_scaled_not_linearised() {
     let dir = tempfile::tempdir().unwrap();
     let rgb8 = image::RgbImage::from_fn(4, 2, |x, y| image::Rgb([(x * 60) as u8, (y * 255) as u8, 128]));
-    let rgb16 = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(4, 2, |x, y| image::Rgb([(x * 20000) as u16, (y * 65535) as u16, 1]));
+    let rgb16 = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(4, 2, |x, y| {
+        image::Rgb([(x * 20000) as u16, (y * 65535) as u16, 1])
+    });
     for (name, format) in [("a.png", image::ImageFormat::Png), ("a.tif", image::ImageFormat::Tiff)] {
         let p = dir.path().join(name);
         rgb8.save_with_format(&p, format).unwrap();
@@ -283,7 +297,10 @@ fn writing_non_finite_pixels_is_refused() {
     let path = dir.path().join("nan.exr");
     let mut img = Image::new(Array3::ones((2, 4, 3)), Colourspace::Srgb);
     img.pixels[[0, 1, 2]] = f32::NAN;
-    assert!(matches!(write_exr(&path, &img, ExrSample::Float), Err(ImageError::NonFinite { .. })));
+    assert!(matches!(
+        write_exr(&path, &img, ExrSample::Float),
+        Err(ImageError::NonFinite { .. })
+    ));
     assert!(!path.exists());
 }
 
@@ -295,7 +312,10 @@ fn expect_decode_error(path: &Path, needle: &str) {
         "{}: expected Decode, got {err:?}",
         path.display()
     );
-    assert!(text.contains(&path.display().to_string()), "message does not name the file: {text}");
+    assert!(
+        text.contains(&path.display().to_string()),
+        "message does not name the file: {text}"
+    );
     assert!(text.to_lowercase().contains(needle), "message lacks `{needle}`: {text}");
 }
 
@@ -342,7 +362,11 @@ fn damaged_files_give_decode_errors_naming_the_file() {
     std::fs::write(&header_only, b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n").unwrap();
     expect_decode_error(&header_only, "radiance");
     let hdr_garbage = dir.path().join("garbage.hdr");
-    std::fs::write(&hdr_garbage, b"#?RADIANCE\n\x01\x02\x03garbage\n\n-Y 9999999 +X 9999999\n").unwrap();
+    std::fs::write(
+        &hdr_garbage,
+        b"#?RADIANCE\n\x01\x02\x03garbage\n\n-Y 9999999 +X 9999999\n",
+    )
+    .unwrap();
     expect_decode_error(&hdr_garbage, "radiance");
 
     let png = dir.path().join("truncated.png");

@@ -29,11 +29,16 @@ fn assert_rel(what: &str, got: f64, expected: f64, tol: f64) {
         return;
     }
     let rel = (got / expected - 1.0).abs();
-    assert!(rel <= tol, "{what}: got {got:e}, expected {expected:e}, relative error {rel:e} > {tol:e}");
+    assert!(
+        rel <= tol,
+        "{what}: got {got:e}, expected {expected:e}, relative error {rel:e} > {tol:e}"
+    );
 }
 
 fn num(v: &Value, key: &str) -> f64 {
-    v[key].as_f64().unwrap_or_else(|| panic!("oracle field `{key}` missing in {v}"))
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("oracle field `{key}` missing in {v}"))
 }
 
 #[test]
@@ -86,7 +91,10 @@ fn exposure_model_matches_colour_hdri() {
         check("normalised_exposure", cam.normalised_exposure(l));
         check("ev100", cam.ev100());
         check("saturation_luminance", cam.saturation_luminance());
-        check("lagarde2014_scale", exposure::lagarde2014_exposure_scale(cam.ev100(), cam.lens));
+        check(
+            "lagarde2014_scale",
+            exposure::lagarde2014_exposure_scale(cam.ev100(), cam.lens),
+        );
         check(
             "average_luminance",
             exposure::average_luminance(cam.f_number, cam.exposure_time, cam.iso, exposure::METER_K_REFLECTED),
@@ -97,7 +105,12 @@ fn exposure_model_matches_colour_hdri() {
         );
         // The gain/offset form used for whole images agrees with the direct formula.
         let direct = cam.normalised_exposure(l);
-        assert_rel(&format!("case {n} gain form"), cam.luminance_gain() * l + cam.flare_offset(), direct, 1e-12);
+        assert_rel(
+            &format!("case {n} gain form"),
+            cam.luminance_gain() * l + cam.flare_offset(),
+            direct,
+            1e-12,
+        );
     }
 }
 
@@ -106,7 +119,8 @@ fn exposure_model_matches_colour_hdri() {
 fn pattern(height: usize, width: usize) -> Array3<f64> {
     use std::f64::consts::PI;
     Array3::from_shape_fn((height, width, 3), |(j, k, c)| {
-        1.0 + 0.5 * (2.0 * PI * k as f64 / width as f64).sin() + 0.25 * (PI * j as f64 / height as f64).cos()
+        1.0 + 0.5 * (2.0 * PI * k as f64 / width as f64).sin()
+            + 0.25 * (PI * j as f64 / height as f64).cos()
             + 0.1 * c as f64
     })
 }
@@ -127,10 +141,16 @@ fn synthetic_hemisphere_illuminance_matches_colour_hdri() {
         for (key, method, cs) in [
             ("lagarde2016", IlluminanceMethod::Lagarde2016, Colourspace::Srgb),
             ("exact", IlluminanceMethod::Exact, Colourspace::Srgb),
-            ("lagarde2016_acescg", IlluminanceMethod::Lagarde2016, Colourspace::AcesCg),
+            (
+                "lagarde2016_acescg",
+                IlluminanceMethod::Lagarde2016,
+                Colourspace::AcesCg,
+            ),
             ("exact_acescg", IlluminanceMethod::Exact, Colourspace::AcesCg),
         ] {
-            let Some(expected) = case.get(key).and_then(Value::as_f64) else { continue };
+            let Some(expected) = case.get(key).and_then(Value::as_f64) else {
+                continue;
+            };
             let weights = cs.luminance_weights();
             let got = if method.requires_equirectangular() && w != 2 * h {
                 // The oracle also integrates the seed's 2048×1024 (h > w) array as if it spanned
@@ -155,14 +175,26 @@ fn synthetic_hemisphere_illuminance_matches_colour_hdri() {
 fn calibration_of_ones_matches_colour_hdri() {
     let oracle = oracle();
     let ones = Array3::<f32>::ones((4, 8, 3));
-    let c = calibration_scale(ones.view(), Colourspace::Srgb.luminance_weights(), IlluminanceMethod::Lagarde2016, 500.0)
-        .unwrap();
-    assert_rel("calibration ones 4×8 at 500 lx", c.scale, num(&oracle, "calibration_ones_4x8_500lx"), REL_TOL);
+    let c = calibration_scale(
+        ones.view(),
+        Colourspace::Srgb.luminance_weights(),
+        IlluminanceMethod::Lagarde2016,
+        500.0,
+    )
+    .unwrap();
+    assert_rel(
+        "calibration ones 4×8 at 500 lx",
+        c.scale,
+        num(&oracle, "calibration_ones_4x8_500lx"),
+        REL_TOL,
+    );
 }
 
 #[test]
 fn real_hdri_illuminance_matches_colour_hdri() {
-    let Some(data) = common::shared_data_or_skip("real_hdri_illuminance_matches_colour_hdri") else { return };
+    let Some(data) = common::shared_data_or_skip("real_hdri_illuminance_matches_colour_hdri") else {
+        return;
+    };
     let oracle = oracle();
     let cases = oracle["hemisphere_real"].as_array().unwrap();
     let weights = Colourspace::Srgb.luminance_weights();
@@ -170,7 +202,10 @@ fn real_hdri_illuminance_matches_colour_hdri() {
     for case in cases {
         let file = data.join(case["file"].as_str().unwrap());
         let image = luxcheck::image::read_image(&file).unwrap();
-        assert_eq!((image.height(), image.width()), (num(case, "height") as usize, num(case, "width") as usize));
+        assert_eq!(
+            (image.height(), image.width()),
+            (num(case, "height") as usize, num(case, "width") as usize)
+        );
         let px = image.pixels.view();
         let lag = upper_hemisphere_illuminance(px, weights, IlluminanceMethod::Lagarde2016).unwrap();
         let exact = upper_hemisphere_illuminance(px, weights, IlluminanceMethod::Exact).unwrap();
@@ -187,10 +222,17 @@ fn real_hdri_illuminance_matches_colour_hdri() {
         for (what, got, expected) in [
             ("lagarde2016", lag, num(case, "lagarde2016")),
             ("exact", exact, num(case, "exact")),
-            ("calibrated max luminance at 10000 lx", max_y, num(case, "calibrated_max_luminance_at_10000lx")),
+            (
+                "calibrated max luminance at 10000 lx",
+                max_y,
+                num(case, "calibrated_max_luminance_at_10000lx"),
+            ),
         ] {
             let rel = (got / expected - 1.0).abs();
-            eprintln!("{:<45} {what:<38} {got:.15e} {expected:.15e} {rel:.2e}", case["file"].as_str().unwrap());
+            eprintln!(
+                "{:<45} {what:<38} {got:.15e} {expected:.15e} {rel:.2e}",
+                case["file"].as_str().unwrap()
+            );
             if rel > REL_TOL {
                 failures.push(format!("{} {what}: {got} vs {expected} ({rel:e})", file.display()));
             }

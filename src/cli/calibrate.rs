@@ -56,7 +56,10 @@ pub struct CalibrateReport {
 
 /// `<stem>.calibrated.exr` beside `input`.
 pub fn default_output(input: &Path) -> PathBuf {
-    let stem = input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "image".into());
+    let stem = input
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "image".into());
     input.with_file_name(format!("{stem}.calibrated.exr"))
 }
 
@@ -97,10 +100,16 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     attrs.insert("luxcheck:method".into(), calibration.method.name().into());
     attrs.insert("luxcheck:lux".into(), format!("{}", calibration.lux));
     attrs.insert("luxcheck:scale".into(), format!("{}", calibration.scale));
-    attrs.insert("luxcheck:illuminance_before".into(), format!("{}", calibration.illuminance_before));
+    attrs.insert(
+        "luxcheck:illuminance_before".into(),
+        format!("{}", calibration.illuminance_before),
+    );
     attrs.insert("luxcheck:source_file".into(), file.display().to_string());
     attrs.insert("luxcheck:version".into(), env!("CARGO_PKG_VERSION").into());
-    attrs.insert("luxcheck:calibration".into(), "Lagarde 2016: RGB_abs = RGB * lux / E_v(RGB)".into());
+    attrs.insert(
+        "luxcheck:calibration".into(),
+        "Lagarde 2016: RGB_abs = RGB * lux / E_v(RGB)".into(),
+    );
 
     write_exr(&output, &written, sample)?;
     // Illuminance of exactly what was stored (half rounding included).

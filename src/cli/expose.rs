@@ -142,7 +142,9 @@ pub fn parse_exposure_time(s: &str) -> Result<f64, String> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("{v} s is invalid: expected a positive, finite time (e.g. 0.004 or 1/250)"))
+        Err(format!(
+            "{v} s is invalid: expected a positive, finite time (e.g. 0.004 or 1/250)"
+        ))
     }
 }
 
@@ -222,7 +224,11 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
             off_axis_deg: camera.lens.off_axis_deg,
         },
     };
-    let clip = if report.normalised_exposure >= 1.0 { "  (clipped)" } else { "" };
+    let clip = if report.normalised_exposure >= 1.0 {
+        "  (clipped)"
+    } else {
+        ""
+    };
     let human = format!(
         "L = {l} cd/m² at f/{}, {} s, ISO {} ({} mm, i = {} m)\n\
          lens factor q                {}\n\

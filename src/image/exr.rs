@@ -11,18 +11,21 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use ::exr::error::Error as ExrError;
+use ::exr::image::Layer;
+use ::exr::image::{AnyChannels, Blocks, Encoding, FlatSamples, SpecificChannels};
 use ::exr::math::Vec2;
+use ::exr::meta::attribute::Chromaticities;
 use ::exr::meta::attribute::{AttributeValue, Compression, IntegerBounds, LineOrder, Text};
 use ::exr::meta::header::{ImageAttributes, LayerAttributes};
 use ::exr::meta::MetaData;
-use ::exr::prelude::traits::*;
 use ::exr::prelude::f16;
-use ::exr::image::Layer;
-use ::exr::image::{AnyChannels, Blocks, Encoding, FlatSamples, SpecificChannels};
-use ::exr::meta::attribute::Chromaticities;
+use ::exr::prelude::traits::*;
 use ndarray::Array3;
 
-use super::{check_decoded_size, ImageFormat, contain_decoder_panics, Image, ImageError, CHANNELS_ATTRIBUTE, COLOURSPACE_ATTRIBUTE, ExrSample};
+use super::{
+    check_decoded_size, contain_decoder_panics, ExrSample, Image, ImageError, ImageFormat, CHANNELS_ATTRIBUTE,
+    COLOURSPACE_ATTRIBUTE,
+};
 use crate::photometry::Colourspace;
 
 /// OpenEXR's own name of a compression (as `exrheader` prints it).
@@ -231,16 +234,31 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
             compression: compression_name(compression).to_string(),
         });
     }
-    // A ZIP stream expands at most ~1032:1; allow 4096:1 over the whole file for all layers.
+    // A ZIP stream expands at most ~1032:1; allow 4096:1 over the whole file, all layers
+    // (the f32 copies made of half samples included).
     let file_len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
-    let mut announced = 0u128;
-    for header in meta.headers.iter() {
-        let bytes_per_pixel = header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample()).sum::<usize>();
-        announced += (header.layer_size.area() as u128) * bytes_per_pixel as u128 * 2; // f32 copies of halves
-    }
-    let size = &meta.headers[layer_index].layer_size;
-    let per_pixel = (announced / (size.area().max(1) as u128)).max(1) as usize;
-    check_decoded_size(path, ImageFormat::OpenExr, size.x(), size.y(), per_pixel, file_len, 4096)?;
+    let decoded: u128 = meta
+        .headers
+        .iter()
+        .map(|header| {
+            let bytes_per_pixel: usize = header
+                .channels
+                .list
+                .iter()
+                .map(|c| c.sample_type.bytes_per_sample())
+                .sum();
+            header.layer_size.area() as u128 * bytes_per_pixel as u128 * 2
+        })
+        .sum();
+    let size = meta.headers[layer_index].layer_size;
+    check_decoded_size(
+        path,
+        ImageFormat::OpenExr,
+        (size.x(), size.y()),
+        decoded,
+        file_len,
+        4096,
+    )?;
     if meta.headers[layer_index].deep {
         return Err(ImageError::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -261,10 +279,13 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
     .map_err(|m| panic_error(path, m))?
     .map_err(|e| map_exr_error(path, Some(compression), e))?;
 
-    let layer = exr_image.layer_data.get(layer_index).ok_or_else(|| ImageError::Decode {
-        path: path.to_path_buf(),
-        message: format!("layer {layer_index} announced in the header is missing"),
-    })?;
+    let layer = exr_image
+        .layer_data
+        .get(layer_index)
+        .ok_or_else(|| ImageError::Decode {
+            path: path.to_path_buf(),
+            message: format!("layer {layer_index} announced in the header is missing"),
+        })?;
     let (width, height) = (layer.size.x(), layer.size.y());
     let channels: &AnyChannels<FlatSamples> = &layer.channel_data;
     let (indices, prefix) = match &choice {
@@ -304,7 +325,10 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
         if plane.len() != width * height {
             return Err(ImageError::Decode {
                 path: path.to_path_buf(),
-                message: format!("channel `{wanted}` holds {} samples, expected {width}×{height}", plane.len()),
+                message: format!(
+                    "channel `{wanted}` holds {} samples, expected {width}×{height}",
+                    plane.len()
+                ),
             });
         }
         planes.push(plane);
@@ -418,14 +442,17 @@ pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), Im
             ExrSample::Float => {
                 let channels = SpecificChannels::rgb(|pos: Vec2<usize>| (at(pos, 0), at(pos, 1), at(pos, 2)));
                 let layer = Layer::new((width, height), layer_attributes.clone(), encoding, channels);
-                ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
+                ::exr::image::Image::new(image_attributes.clone(), layer)
+                    .write()
+                    .to_buffered(w)
             }
             ExrSample::Half => {
                 let h = |v: f32| f16::from_f32(v);
-                let channels =
-                    SpecificChannels::rgb(|pos: Vec2<usize>| (h(at(pos, 0)), h(at(pos, 1)), h(at(pos, 2))));
+                let channels = SpecificChannels::rgb(|pos: Vec2<usize>| (h(at(pos, 0)), h(at(pos, 1)), h(at(pos, 2))));
                 let layer = Layer::new((width, height), layer_attributes.clone(), encoding, channels);
-                ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
+                ::exr::image::Image::new(image_attributes.clone(), layer)
+                    .write()
+                    .to_buffered(w)
             }
         };
         written.map_err(|e| match e {

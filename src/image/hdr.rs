@@ -9,7 +9,7 @@ use image::codecs::hdr::HdrDecoder;
 use image::ImageDecoder;
 use ndarray::Array3;
 
-use super::{check_decoded_size, ImageFormat, contain_decoder_panics, Image, ImageError};
+use super::{check_decoded_size, contain_decoder_panics, Image, ImageError, ImageFormat};
 use crate::photometry::Colourspace;
 
 /// Reads a Radiance RGBE file as linear RGB (values as stored; a header `EXPOSURE=` is
@@ -31,7 +31,15 @@ pub fn read_radiance(path: &Path) -> Result<Image, ImageError> {
         let (width, height) = decoder.dimensions();
         // RGBE run-length encoding packs at most 127 equal bytes into 2, so a 4-byte RGBE
         // pixel (12 bytes decoded) compresses at most ~190:1.
-        check_decoded_size(path, ImageFormat::Radiance, width as usize, height as usize, 12, file_len, 256)?;
+        let decoded = width as u128 * height as u128 * 12;
+        check_decoded_size(
+            path,
+            ImageFormat::Radiance,
+            (width as usize, height as usize),
+            decoded,
+            file_len,
+            256,
+        )?;
         let mut bytes = vec![0u8; decoder.total_bytes() as usize];
         decoder.read_image(&mut bytes).map_err(image_error)?;
         Ok((meta, width as usize, height as usize, bytes))

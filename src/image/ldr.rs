@@ -45,7 +45,6 @@ pub fn read_ldr(path: &Path, format: ImageFormat) -> Result<Image, ImageError> {
         other => other.to_rgb32f(),
     };
     let (width, height) = (rgb.width() as usize, rgb.height() as usize);
-    let pixels =
-        Array3::from_shape_vec((height, width, 3), rgb.into_raw()).map_err(|e| decode_error(e.to_string()))?;
+    let pixels = Array3::from_shape_vec((height, width, 3), rgb.into_raw()).map_err(|e| decode_error(e.to_string()))?;
     Ok(Image::new(pixels, Colourspace::Srgb))
 }

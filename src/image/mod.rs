@@ -76,13 +76,17 @@ pub enum ImageError {
     #[error("{path}: unsupported image format: {reason}")]
     UnsupportedFormat { path: PathBuf, reason: String },
     /// An EXR compression the decoder cannot read (e.g. HTJ2K).
-    #[error("{path}: EXR compression {compression} is not supported; re-save the file with ZIP, PIZ, RLE or no compression")]
+    #[error(
+        "{path}: EXR compression {compression} is not supported; re-save the file with ZIP, PIZ, RLE or no compression"
+    )]
     UnsupportedCompression { path: PathBuf, compression: String },
     /// The file is damaged or not what its name says.
     #[error("{path}: cannot decode: {message}")]
     Decode { path: PathBuf, message: String },
     /// A pixel is NaN or infinite.
-    #[error("{path}: {count} non-finite pixel value(s); first at row {row}, column {column}, channel {channel}: {value}")]
+    #[error(
+        "{path}: {count} non-finite pixel value(s); first at row {row}, column {column}, channel {channel}: {value}"
+    )]
     NonFinite {
         path: PathBuf,
         count: usize,
@@ -164,7 +168,9 @@ pub fn read_image(path: &Path) -> Result<Image, ImageError> {
     let len = {
         let mut file = std::fs::File::open(path).map_err(io_error)?;
         if file.metadata().map_err(io_error)?.is_dir() {
-            return Err(io_error(std::io::Error::other("is a directory, expected an image file")));
+            return Err(io_error(std::io::Error::other(
+                "is a directory, expected an image file",
+            )));
         }
         read_up_to(&mut file, &mut magic).map_err(io_error)?
     };
@@ -178,7 +184,11 @@ pub fn read_image(path: &Path) -> Result<Image, ImageError> {
     let format = ImageFormat::from_magic(&magic[..len]).ok_or_else(|| {
         decode_error(format!(
             "not an OpenEXR, Radiance .hdr, TIFF, PNG or JPEG file (it starts with bytes {})",
-            magic[..len.min(8)].iter().map(|b| format!("{b:02x}")).collect::<Vec<_>>().join(" ")
+            magic[..len.min(8)]
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect::<Vec<_>>()
+                .join(" ")
         ))
     })?;
     let mut image = match format {
@@ -188,9 +198,9 @@ pub fn read_image(path: &Path) -> Result<Image, ImageError> {
     };
     image.attributes.insert(FORMAT_ATTRIBUTE.into(), format.name().into());
     if let Some(cs) = image.attributes.get(COLOURSPACE_ATTRIBUTE) {
-        image.colourspace = cs.parse().map_err(|e| {
-            decode_error(format!("attribute `{COLOURSPACE_ATTRIBUTE}`: {e}"))
-        })?;
+        image.colourspace = cs
+            .parse()
+            .map_err(|e| decode_error(format!("attribute `{COLOURSPACE_ATTRIBUTE}`: {e}")))?;
     }
     check_finite(path, &image.pixels)?;
     Ok(image)
@@ -209,19 +219,17 @@ pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), Im
 }
 
 /// Refuses to decode an image whose header promises far more pixel data than a file of
-/// `file_len` bytes can hold (a damaged or hostile header would otherwise make the decoder
+/// `file_len` bytes can hold (`decoded`: the bytes decoding would allocate) (a damaged or hostile header would otherwise make the decoder
 /// allocate terabytes). `max_ratio` is the format's largest plausible compression ratio;
 /// 256 MiB are always allowed.
 pub(crate) fn check_decoded_size(
     path: &Path,
     format: ImageFormat,
-    width: usize,
-    height: usize,
-    bytes_per_pixel: usize,
+    (width, height): (usize, usize),
+    decoded: u128,
     file_len: u64,
     max_ratio: u64,
 ) -> Result<(), ImageError> {
-    let decoded = (width as u128) * (height as u128) * (bytes_per_pixel as u128);
     let allowed = ((file_len as u128) * (max_ratio as u128)).max(256 << 20);
     if decoded > allowed {
         return Err(ImageError::Decode {
@@ -265,12 +273,18 @@ mod tests {
 
     #[test]
     fn magic_bytes() {
-        assert_eq!(ImageFormat::from_magic(&[0x76, 0x2f, 0x31, 0x01, 2, 0]), Some(ImageFormat::OpenExr));
+        assert_eq!(
+            ImageFormat::from_magic(&[0x76, 0x2f, 0x31, 0x01, 2, 0]),
+            Some(ImageFormat::OpenExr)
+        );
         assert_eq!(ImageFormat::from_magic(b"#?RGBE\n"), Some(ImageFormat::Radiance));
         assert_eq!(ImageFormat::from_magic(b"II*\0"), Some(ImageFormat::Tiff));
         assert_eq!(ImageFormat::from_magic(b"MM\0*"), Some(ImageFormat::Tiff));
         assert_eq!(ImageFormat::from_magic(b"\x89PNG\r\n"), Some(ImageFormat::Png));
-        assert_eq!(ImageFormat::from_magic(&[0xff, 0xd8, 0xff, 0xe0]), Some(ImageFormat::Jpeg));
+        assert_eq!(
+            ImageFormat::from_magic(&[0xff, 0xd8, 0xff, 0xe0]),
+            Some(ImageFormat::Jpeg)
+        );
         assert_eq!(ImageFormat::from_magic(b"GIF89a"), None);
         assert_eq!(ImageFormat::from_magic(b""), None);
     }
