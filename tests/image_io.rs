@@ -389,3 +389,34 @@ fn missing_file_and_directory_are_io_errors_naming_the_path() {
     assert!(matches!(err, ImageError::Io { .. }));
     assert!(err.to_string().contains("directory"), "{err}");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+    /// Any finite f32 (subnormals, −0.0, extremes) survives a float EXR round trip bit for bit,
+    /// at any size, in any colourspace.
+    #[test]
+    fn float_exr_round_trip_of_any_finite_values(
+        h in 1usize..12,
+        w in 1usize..12,
+        bits in proptest::collection::vec(proptest::num::u32::ANY, 12 * 12 * 3),
+        cs in 0usize..Colourspace::ALL.len(),
+    ) {
+        let values: Vec<f32> = bits.iter().map(|&b| {
+            let v = f32::from_bits(b);
+            if v.is_finite() { v } else { f32::from_bits(b & 0x807f_ffff) } // clear the exponent
+        }).collect();
+        let pixels = Array3::from_shape_vec((h, w, 3), values[..h * w * 3].to_vec()).unwrap();
+        let img = Image::new(pixels, Colourspace::ALL[cs]);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.exr");
+        write_exr(&path, &img, ExrSample::Float).unwrap();
+        let back = read_image(&path).unwrap();
+        proptest::prop_assert_eq!(back.pixels.dim(), img.pixels.dim());
+        for (g, e) in back.pixels.iter().zip(img.pixels.iter()) {
+            proptest::prop_assert_eq!(g.to_bits(), e.to_bits());
+        }
+        // The name is stored in `luxcheck:colourspace`, so even sRGB vs BT.709 (same primaries) survives.
+        proptest::prop_assert_eq!(back.colourspace, img.colourspace);
+    }
+}
