@@ -292,9 +292,12 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"),
                         help="luxcheck binary (default: target/release/luxcheck)")
-    parser.add_argument("sections", nargs="*", choices=[[], *SECTIONS], metavar="SECTION",
+    parser.add_argument("sections", nargs="*", metavar="SECTION",
                         help=f"sections to run: {', '.join(SECTIONS)} (default: all)")
     args = parser.parse_args()
+    unknown = [s for s in args.sections if s not in SECTIONS]
+    if unknown:
+        parser.error(f"unknown section(s) {', '.join(unknown)}: choose from {', '.join(SECTIONS)}")
     sections = args.sections or list(SECTIONS)
     if not Path(args.luxcheck).is_file():
         print(f"error: luxcheck binary not found at {args.luxcheck} (cargo build --release)", file=sys.stderr)
