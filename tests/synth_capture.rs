@@ -176,3 +176,33 @@ fn synth_bad_input_is_a_clear_error() {
     assert_eq!(code, 2);
     assert!(stderr.contains("nonexistent.exr"), "{stderr}");
 }
+
+#[test]
+fn synth_from_a_real_panorama_calibrates_it_to_the_given_lux() {
+    // --hdri: a gradient panorama in arbitrary units, declared to give 20000 lx. The truth's
+    // exact E is the given lux, and the written HDRI calibrated by `exact` must need the scale
+    // truth.expected_calibration_scale = lux / E(written) — checked here from the file itself.
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("pano.exr");
+    let img = luxcheck::synth::scenes::Scene::Gradient { a: 3.0, b: 1.0 }.render(64).unwrap();
+    luxcheck::image::write_exr(&src, &img, luxcheck::image::ExrSample::Float).unwrap();
+    let out = dir.path().join("h");
+    let (code, stdout, stderr) = run_luxcheck([
+        "--json", "--quiet", "synth", "-o", out.to_str().unwrap(), "--hdri", src.to_str().unwrap(), "--lux", "20000",
+        "--view", "0,40,0", "--frame-size", "30,20",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let truth: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(truth["exact_lux"], 20000.0);
+    let written = luxcheck::image::read_image(&out.join("scene.exr")).unwrap();
+    let e = luxcheck::photometry::hemisphere::upper_hemisphere_illuminance(
+        written.pixels.view(),
+        luxcheck::Colourspace::Srgb.luminance_weights(),
+        luxcheck::IlluminanceMethod::Exact,
+    )
+    .unwrap();
+    // f32 storage of the rescaled pixels: 1e-6.
+    assert!((20000.0 / e / truth["expected_calibration_scale"].as_f64().unwrap() - 1.0).abs() < 1e-6);
+    // hdri_scale 1e-3: the written file is in relative units, E(written) = 20 "lx".
+    assert!((e / 20.0 - 1.0).abs() < 1e-6, "{e}");
+}

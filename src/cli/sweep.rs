@@ -136,7 +136,7 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
             .x_scale(Scale::Log10)
             .y_scale(Scale::Log10)
             .threshold(FAIL_THRESHOLD, "1 % (fail)")
-            .legend(Legend::LowerLeft);
+            .legend(Legend::UpperRight);
         let mut methods: Vec<String> = speed.iter().map(|r| r.method.clone()).collect();
         methods.sort();
         methods.dedup();

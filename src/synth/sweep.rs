@@ -227,14 +227,19 @@ pub fn box_downsample(pixels: &Array3<f32>, n: usize) -> Array3<f32> {
     let mut out = Array3::<f32>::zeros((hn, wn, c));
     use rayon::prelude::*;
     let inv = 1.0 / (n * n) as f64;
+    let standard = pixels.as_standard_layout();
+    let src = standard.as_slice().unwrap_or(&[]);
+    let stride = w * c;
     out.axis_iter_mut(Axis(0)).into_par_iter().enumerate().for_each(|(i, mut row)| {
         let mut acc = vec![0.0f64; wn * c];
         for a in 0..n {
-            let src = pixels.index_axis(Axis(0), i * n + a);
-            for (k, px) in src.outer_iter().enumerate().take(wn * n) {
-                let base = (k / n) * c;
-                for ch in 0..c {
-                    acc[base + ch] += px[ch] as f64;
+            let line = &src[(i * n + a) * stride..(i * n + a + 1) * stride];
+            for (k, block) in line[..wn * n * c].chunks_exact(n * c).enumerate() {
+                let dst = &mut acc[k * c..(k + 1) * c];
+                for px in block.chunks_exact(c) {
+                    for (d, &v) in dst.iter_mut().zip(px) {
+                        *d += v as f64;
+                    }
                 }
             }
         }
