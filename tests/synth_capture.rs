@@ -88,6 +88,7 @@ fn synth_writes_a_capture_the_harness_schema_accepts() {
     assert_eq!(c.frames[1].view["yaw_deg"], 90.0);
     assert_eq!(c.frames[1].view["roll_deg"], 10.0);
     assert_eq!(c.frames[0].lens.projection, "rectilinear");
+    assert_eq!((c.frames[0].lens.sensor_width_mm, c.frames[0].lens.sensor_height_mm), (36.0, 24.0));
     assert!(c.frames[0].f_number.is_none() && c.frames[0].exposure_time.is_none() && c.frames[0].iso.is_none());
     assert!(c.frames[0].lens.transmission.is_none() && c.frames[0].lens.vignetting.is_none() && c.frames[0].lens.off_axis_deg.is_none());
     assert_eq!(c.frames[0].nd_stops, Some(0.0));

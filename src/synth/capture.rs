@@ -248,7 +248,7 @@ pub fn scene_panorama(spec: &SynthSpec) -> Result<(Image, f64, f64, String, serd
             let mut image = read_image(path)?;
             let e = upper_hemisphere_illuminance(image.pixels.view(), image.colourspace.luminance_weights(), IlluminanceMethod::Exact)
                 .map_err(|err| file_error(path, err))?;
-            if !(e > 0.0) {
+            if e.is_nan() || e <= 0.0 {
                 return Err(file_error(path, "the panorama is black above the horizon; it cannot be calibrated"));
             }
             apply_scale(image.pixels.view_mut(), lux / e);

@@ -637,7 +637,7 @@ fn sun_pixel_coverage(j: usize, k: usize, h: usize, w: usize, n: usize, s: [f64;
         }
     };
     let total = weight(t0, t1);
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return 0.0;
     }
     let dphi = 2.0 * PI / w as f64;
