@@ -22,7 +22,7 @@ use ::exr::image::{AnyChannels, Blocks, Encoding, FlatSamples, SpecificChannels}
 use ::exr::meta::attribute::Chromaticities;
 use ndarray::Array3;
 
-use super::{contain_decoder_panics, Image, ImageError, CHANNELS_ATTRIBUTE, COLOURSPACE_ATTRIBUTE, ExrSample};
+use super::{check_decoded_size, ImageFormat, contain_decoder_panics, Image, ImageError, CHANNELS_ATTRIBUTE, COLOURSPACE_ATTRIBUTE, ExrSample};
 use crate::photometry::Colourspace;
 
 /// OpenEXR's own name of a compression (as `exrheader` prints it).
@@ -96,6 +96,23 @@ fn choose_channels(names: &[String]) -> Option<ChannelChoice> {
         }
     }
     None
+}
+
+/// Standard OpenEXR text attributes the `exr` crate keeps in typed fields (they cannot be
+/// written as custom attributes), by their names in the file.
+type TextField = fn(&mut LayerAttributes) -> &mut Option<Text>;
+const STANDARD_TEXT_ATTRIBUTES: [(&str, TextField); 7] = [
+    ("owner", |a| &mut a.owner),
+    ("comments", |a| &mut a.comments),
+    ("capDate", |a| &mut a.capture_date),
+    ("software", |a| &mut a.software_name),
+    ("renderingTransform", |a| &mut a.rendering_transform_name),
+    ("lookModTransform", |a| &mut a.look_modification_transform_name),
+    ("wrapmodes", |a| &mut a.wrap_mode_name),
+];
+
+fn is_reserved_attribute(name: &str) -> bool {
+    ::exr::meta::header::standard_names::ALL.contains(&name.as_bytes())
 }
 
 fn text_to_string(text: &Text) -> String {
@@ -213,6 +230,16 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
             compression: compression_name(compression).to_string(),
         });
     }
+    // A ZIP stream expands at most ~1032:1; allow 4096:1 over the whole file for all layers.
+    let file_len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let mut announced = 0u128;
+    for header in meta.headers.iter() {
+        let bytes_per_pixel = header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample()).sum::<usize>();
+        announced += (header.layer_size.area() as u128) * bytes_per_pixel as u128 * 2; // f32 copies of halves
+    }
+    let size = &meta.headers[layer_index].layer_size;
+    let per_pixel = (announced / (size.area().max(1) as u128)).max(1) as usize;
+    check_decoded_size(path, ImageFormat::OpenExr, size.x(), size.y(), per_pixel, file_len, 4096)?;
     if meta.headers[layer_index].deep {
         return Err(ImageError::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -302,8 +329,9 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
             attributes.insert(text_to_string(name), text_to_string(text));
         }
     }
-    for (name, value) in [("owner", &own.owner), ("comments", &own.comments), ("capDate", &own.capture_date)] {
-        if let Some(text) = value {
+    let mut standard = own.clone();
+    for (name, field) in STANDARD_TEXT_ATTRIBUTES {
+        if let Some(text) = field(&mut standard) {
             attributes.insert(name.to_string(), text_to_string(text));
         }
     }
@@ -362,9 +390,15 @@ pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), Im
 
     let mut layer_attributes = LayerAttributes::default();
     for (key, value) in &image.attributes {
-        layer_attributes
-            .other
-            .insert(string_to_text(key), AttributeValue::Text(string_to_text(value)));
+        if let Some((_, field)) = STANDARD_TEXT_ATTRIBUTES.iter().find(|(name, _)| name == key) {
+            *field(&mut layer_attributes) = Some(string_to_text(value));
+        } else if !is_reserved_attribute(key) {
+            layer_attributes
+                .other
+                .insert(string_to_text(key), AttributeValue::Text(string_to_text(value)));
+        }
+        // Other reserved names (`channels`, `compression`, …) describe the file being written
+        // and are set by the writer itself.
     }
     layer_attributes.other.insert(
         string_to_text(COLOURSPACE_ATTRIBUTE),
@@ -382,14 +416,14 @@ pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), Im
         let written = match sample {
             ExrSample::Float => {
                 let channels = SpecificChannels::rgb(|pos: Vec2<usize>| (at(pos, 0), at(pos, 1), at(pos, 2)));
-                let layer = Layer::new((width, height), layer_attributes.clone(), encoding.clone(), channels);
+                let layer = Layer::new((width, height), layer_attributes.clone(), encoding, channels);
                 ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
             }
             ExrSample::Half => {
                 let h = |v: f32| f16::from_f32(v);
                 let channels =
                     SpecificChannels::rgb(|pos: Vec2<usize>| (h(at(pos, 0)), h(at(pos, 1)), h(at(pos, 2))));
-                let layer = Layer::new((width, height), layer_attributes.clone(), encoding.clone(), channels);
+                let layer = Layer::new((width, height), layer_attributes.clone(), encoding, channels);
                 ::exr::image::Image::new(image_attributes.clone(), layer).write().to_buffered(w)
             }
         };
