@@ -207,3 +207,24 @@ fn synth_from_a_real_panorama_calibrates_it_to_the_given_lux() {
     // hdri_scale 1e-3: the written file is in relative units, E(written) = 20 "lx".
     assert!((e / 20.0 - 1.0).abs() < 1e-6, "{e}");
 }
+
+#[test]
+fn synth_half_exr_holds_the_rounded_values_and_overflow_is_an_error() {
+    // Half floats: the written HDRI is what the harness reads, so the expected calibration
+    // scale is computed from the rounded values (E(written) = 3.14159… × 5000 × 1e-3 to half
+    // rounding, 1e-3). A real sun (1.6e9 × 1e-3 > 65504) cannot be stored: an error naming the file.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("h");
+    let (code, stdout, stderr) = run_luxcheck([
+        "--json", "--quiet", "synth", "-o", out.to_str().unwrap(), "--scene", "uniform", "--luminance", "5000",
+        "--height", "32", "--view", "0,40,0", "--frame-size", "30,20", "--exr-half",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let truth: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let scale = truth["expected_calibration_scale"].as_f64().unwrap();
+    assert!((scale / 1000.0 - 1.0).abs() < 1e-3, "{scale}");
+    let out2 = dir.path().join("s");
+    let (code, _, stderr) = run_luxcheck(["--quiet", "synth", "-o", out2.to_str().unwrap(), "--scene", "sun", "--height", "1024", "--view", "0,0,0", "--frame-size", "8,8", "--exr-half"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("scene.exr") && stderr.contains("65504"), "{stderr}");
+}

@@ -126,6 +126,12 @@ pub struct Args {
     /// Also write f_number / exposure_time / iso into the manifest (they are always in the DNG).
     #[arg(long)]
     pub exposure_in_manifest: bool,
+    /// Write scene.exr as half floats (lower --hdri-scale if values exceed 65504).
+    #[arg(long)]
+    pub exr_half: bool,
+    /// The written HDRI is absolute luminance × this factor (relative units, like a real HDRI).
+    #[arg(long, default_value_t = 1e-3)]
+    pub hdri_scale: f64,
 }
 
 fn parse_pair(name: &str, s: &str) -> anyhow::Result<(f64, f64)> {
@@ -243,6 +249,8 @@ pub fn spec_from_args(args: &Args) -> anyhow::Result<SynthSpec> {
     spec.supersample = args.supersample.max(1);
     spec.seed = args.seed;
     spec.exposure_in_manifest = args.exposure_in_manifest;
+    spec.exr_half = args.exr_half;
+    spec.hdri_scale = args.hdri_scale;
     Ok(spec)
 }
 

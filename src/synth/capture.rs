@@ -118,6 +118,9 @@ pub struct SynthSpec {
     pub seed: u64,
     /// Write f_number/exposure_time/iso into the manifest too (they are always in the DNG Exif).
     pub exposure_in_manifest: bool,
+    /// Write the HDRI as 16-bit half floats instead of 32-bit floats (values above 65504
+    /// after `hdri_scale` are an error of the EXR writer).
+    pub exr_half: bool,
 }
 
 impl SynthSpec {
@@ -142,6 +145,7 @@ impl SynthSpec {
             supersample: 4,
             seed: 1,
             exposure_in_manifest: false,
+            exr_half: false,
         }
     }
 }
@@ -303,7 +307,19 @@ pub fn write_capture(spec: &SynthSpec, dir: &Path, progress: &dyn Fn(&str)) -> R
     written.attributes.insert("luxcheck:hdri_scale".into(), fmt_f64(spec.hdri_scale));
     let hdri_path = dir.join("scene.exr");
     progress("writing scene.exr");
-    write_exr(&hdri_path, &written, ExrSample::Float)?;
+    let sample = if spec.exr_half { ExrSample::Half } else { ExrSample::Float };
+    if spec.exr_half {
+        let max = written.pixels.iter().fold(0.0f32, |m, &v| m.max(v));
+        if max > 65504.0 {
+            return Err(file_error(
+                &hdri_path,
+                format!("largest value {max} exceeds the half-float range (65504): lower --hdri-scale (now {}) or write 32-bit floats", spec.hdri_scale),
+            ));
+        }
+        // Store what the file will hold, so the expected calibration is that of the written HDRI.
+        written.pixels.mapv_inplace(|v| half::f16::from_f32(v).to_f32());
+    }
+    write_exr(&hdri_path, &written, sample)?;
 
     // What a correct harness predicts from: the written HDRI calibrated to the metered lux.
     let e_written = upper_hemisphere_illuminance(written.pixels.view(), written.colourspace.luminance_weights(), IlluminanceMethod::Exact)
