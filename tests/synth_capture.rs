@@ -88,6 +88,7 @@ fn synth_writes_a_capture_the_harness_schema_accepts() {
     assert_eq!(c.frames[1].view["yaw_deg"], 90.0);
     assert_eq!(c.frames[1].view["roll_deg"], 10.0);
     assert_eq!(c.frames[0].lens.projection, "rectilinear");
+    assert_eq!((c.frames[0].lens.sensor_width_mm, c.frames[0].lens.sensor_height_mm), (36.0, 24.0));
     assert!(c.frames[0].f_number.is_none() && c.frames[0].exposure_time.is_none() && c.frames[0].iso.is_none());
     assert!(c.frames[0].lens.transmission.is_none() && c.frames[0].lens.vignetting.is_none() && c.frames[0].lens.off_axis_deg.is_none());
     assert_eq!(c.frames[0].nd_stops, Some(0.0));
@@ -175,4 +176,55 @@ fn synth_bad_input_is_a_clear_error() {
     let (code, _, stderr) = run_luxcheck(["synth", "-o", o.to_str().unwrap(), "--hdri", "/nonexistent.exr", "--lux", "1000"]);
     assert_eq!(code, 2);
     assert!(stderr.contains("nonexistent.exr"), "{stderr}");
+}
+
+#[test]
+fn synth_from_a_real_panorama_calibrates_it_to_the_given_lux() {
+    // --hdri: a gradient panorama in arbitrary units, declared to give 20000 lx. The truth's
+    // exact E is the given lux, and the written HDRI calibrated by `exact` must need the scale
+    // truth.expected_calibration_scale = lux / E(written) — checked here from the file itself.
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("pano.exr");
+    let img = luxcheck::synth::scenes::Scene::Gradient { a: 3.0, b: 1.0 }.render(64).unwrap();
+    luxcheck::image::write_exr(&src, &img, luxcheck::image::ExrSample::Float).unwrap();
+    let out = dir.path().join("h");
+    let (code, stdout, stderr) = run_luxcheck([
+        "--json", "--quiet", "synth", "-o", out.to_str().unwrap(), "--hdri", src.to_str().unwrap(), "--lux", "20000",
+        "--view", "0,40,0", "--frame-size", "30,20",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let truth: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(truth["exact_lux"], 20000.0);
+    let written = luxcheck::image::read_image(&out.join("scene.exr")).unwrap();
+    let e = luxcheck::photometry::hemisphere::upper_hemisphere_illuminance(
+        written.pixels.view(),
+        luxcheck::Colourspace::Srgb.luminance_weights(),
+        luxcheck::IlluminanceMethod::Exact,
+    )
+    .unwrap();
+    // f32 storage of the rescaled pixels: 1e-6.
+    assert!((20000.0 / e / truth["expected_calibration_scale"].as_f64().unwrap() - 1.0).abs() < 1e-6);
+    // hdri_scale 1e-3: the written file is in relative units, E(written) = 20 "lx".
+    assert!((e / 20.0 - 1.0).abs() < 1e-6, "{e}");
+}
+
+#[test]
+fn synth_half_exr_holds_the_rounded_values_and_overflow_is_an_error() {
+    // Half floats: the written HDRI is what the harness reads, so the expected calibration
+    // scale is computed from the rounded values (E(written) = 3.14159… × 5000 × 1e-3 to half
+    // rounding, 1e-3). A real sun (1.6e9 × 1e-3 > 65504) cannot be stored: an error naming the file.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("h");
+    let (code, stdout, stderr) = run_luxcheck([
+        "--json", "--quiet", "synth", "-o", out.to_str().unwrap(), "--scene", "uniform", "--luminance", "5000",
+        "--height", "32", "--view", "0,40,0", "--frame-size", "30,20", "--exr-half",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let truth: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let scale = truth["expected_calibration_scale"].as_f64().unwrap();
+    assert!((scale / 1000.0 - 1.0).abs() < 1e-3, "{scale}");
+    let out2 = dir.path().join("s");
+    let (code, _, stderr) = run_luxcheck(["--quiet", "synth", "-o", out2.to_str().unwrap(), "--scene", "sun", "--height", "1024", "--view", "0,0,0", "--frame-size", "8,8", "--exr-half"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("scene.exr") && stderr.contains("65504"), "{stderr}");
 }
