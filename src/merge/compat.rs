@@ -64,33 +64,33 @@ fn clipped_decoded(encoded: f64, channel: usize, response: &Response) -> f64 {
     decoded.clamp(EPSILON, 1.0)
 }
 
-/// Which integer codes occur in the frame (for normalisers without a pass over floats).
+/// Which integer codes occur in the frame, per channel (for normalisers without a float pass).
 fn codes_present(pixels: &StoredPixels, codes: usize) -> Vec<[bool; 3]> {
-    let mark = |acc: Vec<[bool; 3]>, chunk: &[u32]| {
-        let mut acc = acc;
-        for (i, &v) in chunk.iter().enumerate() {
-            acc[v as usize][i % 3] = true;
-        }
-        acc
-    };
-    let merge = |mut a: Vec<[bool; 3]>, b: Vec<[bool; 3]>| {
-        for (x, y) in a.iter_mut().zip(b) {
-            for c in 0..3 {
-                x[c] |= y[c];
-            }
-        }
-        a
-    };
-    const CHUNK: usize = 3 * 65536;
+    fn mark<T: Copy + Into<u32> + Sync>(v: &[T], codes: usize) -> Vec<[bool; 3]> {
+        const CHUNK: usize = 3 * 65536;
+        v.par_chunks(CHUNK)
+            .map(|chunk| {
+                let mut acc = vec![[false; 3]; codes];
+                for (i, &x) in chunk.iter().enumerate() {
+                    acc[x.into() as usize][i % 3] = true;
+                }
+                acc
+            })
+            .reduce(
+                || vec![[false; 3]; codes],
+                |mut a, b| {
+                    for (x, y) in a.iter_mut().zip(b) {
+                        for c in 0..3 {
+                            x[c] |= y[c];
+                        }
+                    }
+                    a
+                },
+            )
+    }
     match pixels {
-        StoredPixels::U8(v) => v
-            .par_chunks(CHUNK)
-            .map(|c| mark(vec![[false; 3]; codes], &c.iter().map(|&x| x as u32).collect::<Vec<_>>()))
-            .reduce(|| vec![[false; 3]; codes], merge),
-        StoredPixels::U16(v) => v
-            .par_chunks(CHUNK)
-            .map(|c| mark(vec![[false; 3]; codes], &c.iter().map(|&x| x as u32).collect::<Vec<_>>()))
-            .reduce(|| vec![[false; 3]; codes], merge),
+        StoredPixels::U8(v) => mark(v, codes),
+        StoredPixels::U16(v) => mark(v, codes),
         StoredPixels::F32(_) => vec![],
     }
 }
@@ -148,7 +148,7 @@ impl FrameEval<'_> {
 /// colour-hdri only takes camera responses as tables sampled on `linspace(0, 1, n)` and
 /// interpolated linearly; a polynomial (hdrgen) response is sampled that way for compat mode,
 /// with one level per code of the frames (256 for 8-bit), or 4096 levels for float frames.
-fn as_colour_hdri_table(response: &Response, frames: &[Frame]) -> Response {
+fn as_colour_hdri_table(response: &Response, frames: &[&Frame]) -> Response {
     match response {
         Response::Hdrgen(r) => {
             let n = code_count(&frames[0].stored.pixels).unwrap_or(4096);
@@ -160,7 +160,7 @@ fn as_colour_hdri_table(response: &Response, frames: &[Frame]) -> Response {
 }
 
 /// Merges frames sorted darkest first, as colour-hdri does.
-pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
+pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
     let table_opts = MergeOptions { response: as_colour_hdri_table(&opts.response, frames), ..opts.clone() };
     let opts = &table_opts;
     let (w, h) = (frames[0].stored.width, frames[0].stored.height);
@@ -201,21 +201,29 @@ pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput,
         .enumerate()
         .for_each(|(block, (rows, clip_rows))| {
             let start = block * ROW_BLOCK * w * 3;
-            for (k, v) in rows.iter_mut().enumerate() {
-                let i = start + k;
-                let mut num = 0.0f64;
-                let mut den = 0.0f64;
-                for (f, e) in frames.iter().zip(&evals) {
-                    let c = e.eval(&f.stored.pixels, i);
-                    num += c.weighted_value;
-                    den += c.weight;
+            let len = rows.len();
+            // Frame-outer accumulation (cache friendly); each sample still sums its frames in
+            // stack order, so the result is the same as colour-hdri's frame-by-frame loop.
+            let mut num = vec![0.0f64; len];
+            let mut den = vec![0.0f64; len];
+            let mut sat_frames = vec![0u32; clip_rows.len()];
+            for ((f, e), &t) in frames.iter().zip(&evals).zip(&thresholds) {
+                accumulate(e, &f.stored.pixels, start, &mut num, &mut den);
+                let mut px_sat = vec![false; clip_rows.len()];
+                for k in 0..len {
+                    if f.stored.pixels.value(start + k) >= t {
+                        px_sat[k / 3] = true;
+                    }
                 }
-                *v = (num / den) as f32;
+                for (c, s) in sat_frames.iter_mut().zip(px_sat) {
+                    *c += s as u32;
+                }
             }
-            let px0 = block * ROW_BLOCK * w;
-            for (k, cl) in clip_rows.iter_mut().enumerate() {
-                let p = px0 + k;
-                *cl = frames.iter().zip(&thresholds).all(|(f, &t)| (0..3).any(|c| f.stored.pixels.value(3 * p + c) >= t));
+            for ((v, n), d) in rows.iter_mut().zip(&num).zip(&den) {
+                *v = (n / d) as f32;
+            }
+            for (cl, &c) in clip_rows.iter_mut().zip(&sat_frames) {
+                *cl = c as usize == frames.len();
             }
         });
     Ok(ModeOutput {
@@ -224,6 +232,34 @@ pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput,
         ghost_rejections: Array2::zeros((h, w)),
         warnings,
     })
+}
+
+/// Adds one frame's weights and weighted values for samples `start ..` to the accumulators.
+fn accumulate(eval: &FrameEval<'_>, pixels: &StoredPixels, start: usize, num: &mut [f64], den: &mut [f64]) {
+    let len = num.len();
+    match (eval, pixels) {
+        (FrameEval::Table(t), StoredPixels::U8(v)) => {
+            for (k, &code) in v[start..start + len].iter().enumerate() {
+                let c = t[code as usize][(start + k) % 3];
+                num[k] += c.weighted_value;
+                den[k] += c.weight;
+            }
+        }
+        (FrameEval::Table(t), StoredPixels::U16(v)) => {
+            for (k, &code) in v[start..start + len].iter().enumerate() {
+                let c = t[code as usize][(start + k) % 3];
+                num[k] += c.weighted_value;
+                den[k] += c.weight;
+            }
+        }
+        _ => {
+            for k in 0..len {
+                let c = eval.eval(pixels, start + k);
+                num[k] += c.weighted_value;
+                den[k] += c.weight;
+            }
+        }
+    }
 }
 
 fn has_non_positive(pixels: &StoredPixels, response: &Response) -> bool {

@@ -159,15 +159,23 @@ pub fn crop_bottom_left(image: ArrayView3<'_, f32>, x_left: usize, y_down: usize
 /// over its footprint, partial input pixels weighted by their covered fraction (a box
 /// filter; conserves the image mean exactly).
 pub fn resize_area(image: ArrayView3<'_, f32>, out_w: usize, out_h: usize) -> Array3<f32> {
+    let (h, w, _) = image.dim();
+    resize_area_window(image, [0.0, 0.0, w as f64, h as f64], out_w, out_h)
+}
+
+/// Area-average resampling of the window `[x0, y0, width, height]` (fractional pixels, top-left
+/// origin, inside the image) to `out_w × out_h`, as [`resize_area`].
+pub fn resize_area_window(image: ArrayView3<'_, f32>, window: [f64; 4], out_w: usize, out_h: usize) -> Array3<f32> {
     let (h, w, c) = image.dim();
-    let fx = w as f64 / out_w as f64;
-    let fy = h as f64 / out_h as f64;
-    let spans = |n_out: usize, f: f64, n_in: usize| -> Vec<Vec<(usize, f64)>> {
+    let [x0, y0, ww, wh] = window;
+    let fx = ww / out_w as f64;
+    let fy = wh / out_h as f64;
+    let spans = |n_out: usize, origin: f64, f: f64, n_in: usize| -> Vec<Vec<(usize, f64)>> {
         (0..n_out)
             .map(|o| {
-                let (a, b) = (o as f64 * f, (o + 1) as f64 * f);
+                let (a, b) = (origin + o as f64 * f, origin + (o + 1) as f64 * f);
                 let mut v = Vec::new();
-                let mut i = a.floor() as usize;
+                let mut i = a.floor().max(0.0) as usize;
                 while (i as f64) < b && i < n_in {
                     let cover = (b.min(i as f64 + 1.0) - a.max(i as f64)).max(0.0);
                     if cover > 0.0 {
@@ -179,8 +187,8 @@ pub fn resize_area(image: ArrayView3<'_, f32>, out_w: usize, out_h: usize) -> Ar
             })
             .collect()
     };
-    let xs = spans(out_w, fx, w);
-    let ys = spans(out_h, fy, h);
+    let xs = spans(out_w, x0, fx, w);
+    let ys = spans(out_h, y0, fy, h);
     let mut out = vec![0f32; out_h * out_w * c];
     out.par_chunks_mut(out_w * c).enumerate().for_each(|(oy, row)| {
         let mut acc = vec![0f64; out_w * c];
@@ -198,6 +206,47 @@ pub fn resize_area(image: ArrayView3<'_, f32>, out_w: usize, out_h: usize) -> Ar
         }
     });
     Array3::from_shape_vec((out_h, out_w, c), out).expect("shape")
+}
+
+/// Reprojects a centred, inscribed equisolid fisheye (`r = 2f sin(θ/2)`, what most fisheye
+/// lenses approximate) covering `source_view_deg` to an equidistant one (`r = f θ`, Radiance
+/// `-vta`) of `out_size × out_size` covering `out_view_deg`, by bilinear interpolation — the
+/// "projection adjustment" of HDRICalibrationTool (Radiance `fisheye_corr.cal`).
+/// Pixels outside the output circle are 0.
+pub fn equisolid_to_equidistant(image: ArrayView3<'_, f32>, source_view_deg: f64, out_size: usize, out_view_deg: f64) -> Array3<f32> {
+    let (h, w, c) = image.dim();
+    let src_radius = w.min(h) as f64 / 2.0;
+    let (scx, scy) = (w as f64 / 2.0, h as f64 / 2.0);
+    let src_half = source_view_deg.to_radians() / 2.0;
+    let out_radius = out_size as f64 / 2.0;
+    let out_half = out_view_deg.to_radians() / 2.0;
+    let mut out = vec![0f32; out_size * out_size * c];
+    out.par_chunks_mut(out_size * c).enumerate().for_each(|(y, row)| {
+        for x in 0..out_size {
+            let (dx, dy) = (x as f64 + 0.5 - out_radius, y as f64 + 0.5 - out_radius);
+            let rho = (dx * dx + dy * dy).sqrt();
+            if rho > out_radius {
+                continue;
+            }
+            let theta = rho / out_radius * out_half;
+            let r_src = src_radius * (theta / 2.0).sin() / (src_half / 2.0).sin();
+            let k = if rho > 0.0 { r_src / rho } else { 0.0 };
+            // Continuous source coordinates (pixel centres at +0.5).
+            let (sx, sy) = (scx + dx * k - 0.5, scy + dy * k - 0.5);
+            let (x0, y0) = (sx.floor(), sy.floor());
+            let (tx, ty) = (sx - x0, sy - y0);
+            for ch in 0..c {
+                let at = |xx: f64, yy: f64| -> f64 {
+                    let (xi, yi) = (xx.clamp(0.0, (w - 1) as f64) as usize, yy.clamp(0.0, (h - 1) as f64) as usize);
+                    image[[yi, xi, ch]] as f64
+                };
+                let v = (1.0 - ty) * ((1.0 - tx) * at(x0, y0) + tx * at(x0 + 1.0, y0))
+                    + ty * ((1.0 - tx) * at(x0, y0 + 1.0) + tx * at(x0 + 1.0, y0 + 1.0));
+                row[x * c + ch] = v as f32;
+            }
+        }
+    });
+    Array3::from_shape_vec((out_size, out_size, c), out).expect("shape")
 }
 
 /// Polynomial vignetting correction factor `1 / (a4 r⁴ + a2 r² + 1)` at relative radius `r`

@@ -230,12 +230,14 @@ pub fn merge_files(paths: &[PathBuf], opts: &MergeOptions) -> Result<MergeResult
     if paths.is_empty() {
         return Err(MergeError::NoFrames);
     }
-    let frames: Vec<Frame> = paths
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| read_frame(p, i, paths.len(), opts))
-        .collect::<Result<_, _>>()?;
-    merge_frames(frames, opts)
+    let frames = read_frames(paths, opts)?;
+    merge_frames(&frames, opts)
+}
+
+/// Reads frames in parallel (decoded pixels in their stored type, exposure from EXIF or the
+/// overrides in `opts`), in the order given.
+pub fn read_frames(paths: &[PathBuf], opts: &MergeOptions) -> Result<Vec<Frame>, MergeError> {
+    paths.par_iter().enumerate().map(|(i, p)| read_frame(p, i, paths.len(), opts)).collect()
 }
 
 /// Whether the file is an HDR float format (OpenEXR, Radiance), by its magic bytes.
@@ -295,17 +297,18 @@ fn read_frame(path: &Path, index: usize, count: usize, opts: &MergeOptions) -> R
 
 /// Merges frames already in memory: sorts them darkest first (ascending `1 / average_luminance`,
 /// colour-hdri's `ImageStack` order, stable), checks sizes, and runs the chosen mode.
-pub fn merge_frames(mut frames: Vec<Frame>, opts: &MergeOptions) -> Result<MergeResult, MergeError> {
+pub fn merge_frames(frames: &[Frame], opts: &MergeOptions) -> Result<MergeResult, MergeError> {
     if frames.is_empty() {
         return Err(MergeError::NoFrames);
     }
-    for f in &frames {
+    for f in frames {
         for (name, v) in [("f-number", f.exposure.f_number), ("exposure time", f.exposure.exposure_time), ("ISO", f.exposure.iso)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(MergeError::BadExposure { path: f.stored.path.clone(), field: name, value: v });
             }
         }
     }
+    let mut frames: Vec<&Frame> = frames.iter().collect();
     frames.sort_by(|a, b| {
         let ka = 1.0 / a.exposure.average_luminance();
         let kb = 1.0 / b.exposure.average_luminance();

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 use super::{code_count, saturation_threshold, Frame, MergeError, MergeOptions, ModeOutput};
 use crate::raw::ldr::StoredPixels;
 
-const ROW_BLOCK: usize = 8;
+const ROW_BLOCK: usize = 2;
 
 /// Linear value, quantisation variance, saturated and black flags of one stored value.
 #[derive(Debug, Clone, Copy, Default)]
@@ -91,6 +91,42 @@ struct FramePixel {
     black: bool,
 }
 
+/// Fills `out[k * stride + offset]` for the pixels `px0 ..` of one frame.
+#[allow(clippy::too_many_arguments)]
+fn gather(eval: &Eval, pixels: &StoredPixels, px0: usize, gain: f64, opts: &MergeOptions, out: &mut [FramePixel], stride: usize, offset: usize) {
+    let npx = out.len() / stride;
+    let build = |s: [Sample; 3]| {
+        let rgb = [s[0].linear * gain, s[1].linear * gain, s[2].linear * gain];
+        FramePixel {
+            rgb,
+            estimate: (rgb[0] + rgb[1] + rgb[2]) / 3.0,
+            quantisation_variance: (s[0].quantisation_variance + s[1].quantisation_variance + s[2].quantisation_variance) / 3.0,
+            saturated: s[0].saturated || s[1].saturated || s[2].saturated,
+            black: s[0].black && s[1].black && s[2].black,
+        }
+    };
+    match (eval, pixels) {
+        (Eval::Table(t), StoredPixels::U8(v)) => {
+            for k in 0..npx {
+                let i = 3 * (px0 + k);
+                out[k * stride + offset] = build([t[v[i] as usize][0], t[v[i + 1] as usize][1], t[v[i + 2] as usize][2]]);
+            }
+        }
+        (Eval::Table(t), StoredPixels::U16(v)) => {
+            for k in 0..npx {
+                let i = 3 * (px0 + k);
+                out[k * stride + offset] = build([t[v[i] as usize][0], t[v[i + 1] as usize][1], t[v[i + 2] as usize][2]]);
+            }
+        }
+        _ => {
+            for k in 0..npx {
+                let i = 3 * (px0 + k);
+                out[k * stride + offset] = build([0, 1, 2].map(|c| eval.sample(pixels, i + c, opts)));
+            }
+        }
+    }
+}
+
 /// Variance of frame `i`'s channel-mean estimate at scene signal `m`.
 #[inline]
 fn variance(m: f64, a: f64, q: f64, opts: &MergeOptions) -> f64 {
@@ -113,7 +149,7 @@ fn weighted_median(items: &mut [(f64, f64)]) -> f64 {
     items.last().map(|x| x.0).unwrap_or(0.0)
 }
 
-pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
+pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
     let (w, h) = (frames[0].stored.width, frames[0].stored.height);
     let evals: Vec<Eval> = frames.iter().map(|f| build_eval(f, opts)).collect();
     let gains: Vec<f64> = frames.iter().map(|f| f.exposure.average_luminance()).collect();
@@ -126,25 +162,16 @@ pub(crate) fn merge(frames: &[Frame], opts: &MergeOptions) -> Result<ModeOutput,
         .zip(rejected.par_chunks_mut(ROW_BLOCK * w))
         .enumerate()
         .for_each(|(block, ((rows, clip_rows), rej_rows))| {
-            let mut fp = vec![FramePixel::default(); n];
-            let mut items: Vec<(f64, f64)> = Vec::with_capacity(n);
+            let npx = clip_rows.len();
             let px0 = block * ROW_BLOCK * w;
-            for k in 0..clip_rows.len() {
-                let p = px0 + k;
-                for (j, (f, e)) in frames.iter().zip(&evals).enumerate() {
-                    let mut d = FramePixel { black: true, ..Default::default() };
-                    let mut q = 0.0;
-                    for c in 0..3 {
-                        let s = e.sample(&f.stored.pixels, 3 * p + c, opts);
-                        d.rgb[c] = s.linear * gains[j];
-                        d.saturated |= s.saturated;
-                        d.black &= s.black;
-                        q += s.quantisation_variance;
-                    }
-                    d.quantisation_variance = q / 3.0;
-                    d.estimate = (d.rgb[0] + d.rgb[1] + d.rgb[2]) / 3.0;
-                    fp[j] = d;
-                }
+            // Gather frame by frame (cache friendly): all[k * n + j] = frame j at pixel k.
+            let mut all = vec![FramePixel::default(); npx * n];
+            for (j, (f, e)) in frames.iter().zip(&evals).enumerate() {
+                gather(e, &f.stored.pixels, px0, gains[j], opts, &mut all, n, j);
+            }
+            let mut items: Vec<(f64, f64)> = Vec::with_capacity(n);
+            for k in 0..npx {
+                let fp = &all[k * n..(k + 1) * n];
                 let valid = |d: &FramePixel| !d.saturated && !d.black;
                 items.clear();
                 items.extend(fp.iter().enumerate().filter(|(_, d)| valid(d)).map(|(j, d)| {

@@ -105,3 +105,44 @@ pub fn read_stored_frame(path: &Path) -> Result<StoredFrame, LdrError> {
     };
     Ok(StoredFrame { path: path.to_path_buf(), width, height, pixels })
 }
+
+impl StoredFrame {
+    /// The `width × height` window whose top-left pixel is `(x0, y0)`, or `None` if it does not
+    /// fit (e.g. to merge only a fisheye circle's bounding square).
+    pub fn crop(&self, x0: usize, y0: usize, width: usize, height: usize) -> Option<StoredFrame> {
+        if x0 + width > self.width || y0 + height > self.height {
+            return None;
+        }
+        fn window<T: Copy>(v: &[T], stride: usize, x0: usize, y0: usize, w: usize, h: usize) -> Vec<T> {
+            let mut out = Vec::with_capacity(w * h * 3);
+            for y in y0..y0 + h {
+                out.extend_from_slice(&v[3 * (y * stride + x0)..3 * (y * stride + x0 + w)]);
+            }
+            out
+        }
+        let pixels = match &self.pixels {
+            StoredPixels::U8(v) => StoredPixels::U8(window(v, self.width, x0, y0, width, height)),
+            StoredPixels::U16(v) => StoredPixels::U16(window(v, self.width, x0, y0, width, height)),
+            StoredPixels::F32(v) => StoredPixels::F32(window(v, self.width, x0, y0, width, height)),
+        };
+        Some(StoredFrame { path: self.path.clone(), width, height, pixels })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crop_takes_the_window() {
+        let f = StoredFrame {
+            path: PathBuf::from("x"),
+            width: 3,
+            height: 2,
+            pixels: StoredPixels::U8((0..18).collect()),
+        };
+        let c = f.crop(1, 1, 2, 1).unwrap();
+        assert_eq!(c.pixels, StoredPixels::U8(vec![12, 13, 14, 15, 16, 17]));
+        assert!(f.crop(2, 0, 2, 1).is_none());
+    }
+}
