@@ -189,7 +189,20 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
                         result = fp[j].rgb;
                     }
                 } else {
-                    let m0 = weighted_median(&mut items);
+                    // Robust reference: the plain median of the frames' estimates when at least
+                    // three frames are usable (a single ghost cannot move it, however precise
+                    // it is), else the more precise frame; its own variance joins the test.
+                    let (m0, var_ref) = if items.len() >= 3 {
+                        for it in items.iter_mut() {
+                            it.1 = 1.0;
+                        }
+                        let m = weighted_median(&mut items);
+                        let j = fp.iter().position(|d| valid(d) && d.estimate == m).unwrap_or(0);
+                        (m, variance(m, gains[j], fp[j].quantisation_variance, opts))
+                    } else {
+                        let m = weighted_median(&mut items);
+                        (m, 0.0)
+                    };
                     let mut num = [0.0f64; 3];
                     let mut den = 0.0f64;
                     let mut dropped = 0u32;
@@ -199,7 +212,7 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
                         }
                         let var = variance(m0, gains[j], d.quantisation_variance, opts);
                         let tol = opts.ghost_relative_tolerance * m0;
-                        if (d.estimate - m0).abs() > opts.ghost_sigma * (var + tol * tol).sqrt() {
+                        if (d.estimate - m0).abs() > opts.ghost_sigma * (var + var_ref + tol * tol).sqrt() {
                             dropped += 1;
                             continue;
                         }
