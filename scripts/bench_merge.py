@@ -1,0 +1,146 @@
+#!/usr/bin/env python3
+"""Benchmark: merge 7 generated frames of 4000x6000x3 (8-bit sRGB PNG, 1-stop bracket,
+f/8, ISO 100, 1/1000 s ... 1/15 s) with luxcheck (compat and robust modes) and with
+colour-hdri's `image_stack_to_HDRI` (imageio read + sRGB decoding + Debevec weights), in the
+same run, on the same files. Each run is a separate process measured by `/usr/bin/time -v`
+(wall time and peak RSS). Prints a table and one JSON line; exits 1 if luxcheck misses its
+targets (>= 15x faster than colour-hdri in compat mode, <= 2 GiB peak RSS in both modes).
+
+Heavy (several GB for colour-hdri, a few minutes): run it on purpose, not in CI.
+
+Usage: scripts/bench_merge.py [--luxcheck target/release/luxcheck] [--keep DIR] [--size 4000x6000]
+"""
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+warnings.filterwarnings("ignore")
+REPO = Path(__file__).resolve().parent.parent
+TIMES = [1 / 1000, 1 / 500, 1 / 250, 1 / 125, 1 / 60, 1 / 30, 1 / 15]
+N, ISO = 8.0, 100.0
+
+
+def generate(dir_: Path, h: int, w: int):
+    import numpy as np
+    from PIL import Image
+
+    rng = np.random.default_rng(1997)
+    y = np.linspace(0, 1, h, dtype=np.float32)[:, None]
+    x = np.linspace(0, 1, w, dtype=np.float32)[None, :]
+    # Average-luminance units (cd/m^2 for K = 12.5): a sky-to-ground gradient over ~10 stops,
+    # texture, and a small very bright "sun" that clips in every frame.
+    scene = 2.0 ** (14 - 10 * y + 0.8 * np.sin(23 * x) * np.cos(17 * y)).astype(np.float32)
+    scene = scene * (1 + 0.2 * rng.random((h, w), dtype=np.float32))
+    sun = (x - 0.7) ** 2 + (y - 0.15) ** 2 < 0.0004
+    scene[sun] = 2.0**24
+    tint = np.array([1.0, 0.9, 0.8], dtype=np.float32)
+    files = []
+    for k, t in enumerate(TIMES):
+        a = N * N / t / ISO * 12.5
+        lin = np.clip(scene[..., None] * tint / a, 0, 1)
+        enc = np.where(lin <= 0.0031308, lin * 12.92, 1.055 * np.power(lin, 1 / 2.4) - 0.055)
+        codes = np.round(enc * 255).astype(np.uint8)
+        p = dir_ / f"frame{k}.png"
+        Image.fromarray(codes, "RGB").save(p, compress_level=1)
+        files.append(p)
+        del lin, enc, codes
+    return files
+
+
+def colour_hdri_merge(files, out):
+    """Runs in a child process (timed from outside)."""
+    import numpy as np
+    import imageio.v3 as iio
+    import colour
+    from colour_hdri import ImageStack, image_stack_to_HDRI
+    from colour_hdri.utilities import Image, Metadata
+    from colour_hdri.utilities.image import _luminance_average_key
+
+    stack = ImageStack()
+    for p, t in zip(files, TIMES):
+        data = colour.models.eotf_sRGB(iio.imread(p) / 255.0)
+        stack.append(Image(str(p), data, Metadata(N, t, ISO)))
+    stack.sort(_luminance_average_key)
+    hdr = image_stack_to_HDRI(stack)
+    np.save(out, hdr[::97, ::89].astype(np.float32))  # a sparse sample, to check agreement
+
+
+def timed(cmd):
+    proc = subprocess.run(["/usr/bin/time", "-v", *map(str, cmd)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{cmd[0]} failed: {proc.stderr[-2000:]}")
+    wall = re.search(r"Elapsed \(wall clock\) time.*: (?:(\d+):)?(\d+):([\d.]+)", proc.stderr)
+    h, m, s = wall.groups()
+    seconds = (int(h) if h else 0) * 3600 + int(m) * 60 + float(s)
+    rss_kb = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr).group(1))
+    return seconds, rss_kb / 1024**2
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"))
+    ap.add_argument("--keep", help="keep generated frames in this folder")
+    ap.add_argument("--size", default="4000x6000", help="HxW of the frames")
+    ap.add_argument("--colour-hdri-child", nargs="+", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.colour_hdri_child:
+        *files, out = args.colour_hdri_child
+        colour_hdri_merge([Path(f) for f in files], out)
+        return 0
+    h, w = map(int, args.size.split("x"))
+    binary = Path(args.luxcheck)
+    if not binary.exists():
+        print(f"error: {binary} not found (cargo build --release)")
+        return 2
+    tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_merge_"))
+    tmp.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    files = sorted(tmp.glob("frame*.png"))
+    if len(files) != len(TIMES):
+        files = generate(tmp, h, w)
+    print(f"{len(files)} frames of {h}x{w}x3 in {tmp} (generated/found in {time.time() - t0:.1f} s)")
+    exp = ["--f-number", str(N), "--exposure-time", ",".join(repr(t) for t in TIMES), "--iso", str(ISO)]
+    rows = {}
+    for mode in ("compat", "robust"):
+        out = tmp / f"luxcheck-{mode}.exr"
+        rows[f"luxcheck {mode}"] = timed([binary, "--quiet", "merge", *files, "-o", out, "--mode", mode, "--response", "srgb", *exp])
+    ref = tmp / "colour-hdri-sample.npy"
+    rows["colour-hdri image_stack_to_HDRI"] = timed([sys.executable, __file__, "--colour-hdri-child", *files, ref])
+
+    # Agreement of the compat output with colour-hdri on the sampled pixels.
+    import numpy as np
+    import OpenEXR
+
+    ch = OpenEXR.File(str(tmp / "luxcheck-compat.exr"), separate_channels=True).channels()
+    ours = np.stack([ch[c].pixels for c in "RGB"], axis=-1)[::97, ::89].astype(np.float64)
+    theirs = np.load(ref).astype(np.float64)
+    agreement = float(np.max(np.abs(ours - theirs) / np.abs(theirs)))
+
+    base_t, base_m = rows["colour-hdri image_stack_to_HDRI"]
+    print(f"{'run':<34} {'wall s':>8} {'peak RSS GiB':>13} {'speed-up':>9} {'memory ratio':>13}")
+    for name, (t, m) in rows.items():
+        print(f"{name:<34} {t:>8.2f} {m:>13.3f} {base_t / t:>8.1f}x {base_m / m:>12.1f}x")
+    print(f"compat vs colour-hdri on sampled pixels: max relative difference {agreement:.2e} "
+          f"(float32 EXR vs float32-cast float64)")
+    report = {name: {"seconds": t, "peak_rss_gib": m} for name, (t, m) in rows.items()}
+    report.update({"frames": len(files), "height": h, "width": w, "compat_max_rel_diff": agreement,
+                   "cpus": os.cpu_count()})
+    print(json.dumps(report))
+    ok = base_t / rows["luxcheck compat"][0] >= 15 and all(rows[f"luxcheck {m}"][1] <= 2.0 for m in ("compat", "robust"))
+    if not args.keep:
+        for p in tmp.iterdir():
+            p.unlink()
+        tmp.rmdir()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
