@@ -223,8 +223,8 @@ fn develop_of_a_linear_srgb_camera_is_exactly_the_normalised_samples() {
                     saturated |= f.data[r * f.width as usize + c] >= f.white_level;
                 }
                 expected[1] /= 2.0;
-                for k in 0..3 {
-                    assert_eq!(sp.image.pixels[[qr, qc, k]], expected[k] as f32, "case {i} ({qr},{qc},{k})");
+                for (k, e) in expected.iter().enumerate() {
+                    assert_eq!(sp.image.pixels[[qr, qc, k]], *e as f32, "case {i} ({qr},{qc},{k})");
                 }
                 assert_eq!(sp.saturated[[qr, qc]], saturated, "case {i} ({qr},{qc})");
             }

@@ -142,7 +142,9 @@ fn bracket_jpegs_match_exiftool() {
         return;
     };
     let brackets = data.join("brackets");
-    let cases: &[(&str, (i64, i64), (i64, i64), u32, &str)] = &[
+    type Case = (&'static str, (i64, i64), (i64, i64), u32, &'static str);
+    // (file, exposure time, f-number, ISO, model)
+    let cases: &[Case] = &[
         ("frobisher/frobisher_001/IMG_2600.jpg", (1, 8), (8, 1), 100, "EOS 5D Mark II"),
         ("frobisher/frobisher_001/IMG_2601.jpg", (1, 1), (8, 1), 100, "EOS 5D Mark II"),
         ("frobisher/frobisher_001/IMG_2602.jpg", (8, 1), (8, 1), 100, "EOS 5D Mark II"),

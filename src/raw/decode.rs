@@ -7,7 +7,6 @@
 //! backtrace per bad file.
 
 use std::path::Path;
-use std::sync::Arc;
 
 use rawler::decoders::{Decoder, RawDecodeParams, RawMetadata as RawlerMetadata, WellKnownIFD};
 use rawler::rawsource::RawSource;
@@ -28,9 +27,18 @@ pub fn contain_panics<T>(path: &Path, decode: impl FnOnce() -> Result<T, RawErro
     })
 }
 
-/// A file opened by rawler: the source bytes and the decoder chosen for them.
+/// Maps `path` into memory (as rawler's own `RawSource::new` does: no copy of a large raw),
+/// with clear errors for a missing file, a directory or an empty file.
+pub fn map_file(path: &Path) -> Result<RawSource, RawError> {
+    super::check_readable_file(path)?;
+    RawSource::new(path).map_err(|source| RawError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The rawler decoder chosen for a file's content.
 pub struct OpenRaw {
-    source: RawSource,
     decoder: Box<dyn Decoder>,
 }
 
@@ -41,10 +49,10 @@ impl OpenRaw {
     }
 
     /// rawler's generalised metadata (EXIF and maker notes).
-    pub fn metadata(&self, path: &Path) -> Result<RawlerMetadata, RawError> {
+    pub fn metadata(&self, path: &Path, source: &RawSource) -> Result<RawlerMetadata, RawError> {
         contain_panics(path, || {
             self.decoder
-                .raw_metadata(&self.source, &RawDecodeParams::default())
+                .raw_metadata(source, &RawDecodeParams::default())
                 .map_err(|e| RawError::Decode {
                     path: path.to_path_buf(),
                     message: e.to_string(),
@@ -53,10 +61,10 @@ impl OpenRaw {
     }
 
     /// The raw image. With `dummy`, only its layout and levels (no pixel data).
-    pub fn image(&self, path: &Path, dummy: bool) -> Result<RawImage, RawError> {
+    pub fn image(&self, path: &Path, source: &RawSource, dummy: bool) -> Result<RawImage, RawError> {
         contain_panics(path, || {
             self.decoder
-                .raw_image(&self.source, &RawDecodeParams::default(), dummy)
+                .raw_image(source, &RawDecodeParams::default(), dummy)
                 .map_err(|e| RawError::Decode {
                     path: path.to_path_buf(),
                     message: e.to_string(),
@@ -79,17 +87,16 @@ impl OpenRaw {
     }
 }
 
-/// Opens `bytes` (read from `path`) with rawler; an unknown format is
+/// Chooses rawler's decoder for `source` (read from `path`); an unknown format is
 /// [`RawError::UnsupportedFormat`].
-pub fn open_raw(path: &Path, bytes: Arc<Vec<u8>>) -> Result<OpenRaw, RawError> {
-    let source = RawSource::new_from_shared_vec(bytes).with_path(path);
+pub fn open_raw(path: &Path, source: &RawSource) -> Result<OpenRaw, RawError> {
     let decoder = contain_panics(path, || {
-        rawler::get_decoder(&source).map_err(|e| RawError::UnsupportedFormat {
+        rawler::get_decoder(source).map_err(|e| RawError::UnsupportedFormat {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })
     })?;
-    Ok(OpenRaw { source, decoder })
+    Ok(OpenRaw { decoder })
 }
 
 #[cfg(test)]

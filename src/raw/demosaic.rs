@@ -48,12 +48,33 @@ impl CfaFrame<'_> {
         (row % 2) * 2 + col % 2
     }
 
-    /// Normalised value of the sample at (row, col) of the developed area, and whether it is saturated.
+}
+
+/// `(v − black)/(white − black)` of every possible u16 sample at each of the four sites,
+/// computed with one true division each, so lookups are bit-identical to dividing (and
+/// several times faster than a division per sample).
+struct Normaliser {
+    tables: Vec<f64>,
+    white: f64,
+}
+
+impl Normaliser {
+    fn new(frame: &CfaFrame<'_>) -> Self {
+        let mut tables = Vec::with_capacity(4 << 16);
+        for s in 0..4 {
+            let (b, range) = (frame.black[s], frame.white - frame.black[s]);
+            tables.extend((0..=u16::MAX).map(|v| (v as f64 - b) / range));
+        }
+        Self {
+            tables,
+            white: frame.white,
+        }
+    }
+
+    /// Normalised value of sample `v` at site `s`, and whether it is saturated.
     #[inline]
-    fn normalised(&self, row: usize, col: usize) -> (f64, bool) {
-        let v = self.sample(row, col);
-        let s = Self::site(row, col);
-        ((v as f64 - self.black[s]) / (self.white - self.black[s]), v as f64 >= self.white)
+    fn get(&self, s: usize, v: u16) -> (f64, bool) {
+        (self.tables[(s << 16) | v as usize], v as f64 >= self.white)
     }
 }
 
@@ -73,6 +94,7 @@ pub fn superpixel(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32
     let (h, w) = (frame.height / 2, frame.width / 2);
     let mut rgb = Array3::<f32>::zeros((h, w, 3));
     let mut saturated = Array2::<bool>::from_elem((h, w), false);
+    let norm = Normaliser::new(frame);
     rgb.axis_iter_mut(Axis(0))
         .into_par_iter()
         .zip(saturated.axis_iter_mut(Axis(0)).into_par_iter())
@@ -81,23 +103,20 @@ pub fn superpixel(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32
             let (r0, r1) = (frame.top + 2 * qr, frame.top + 2 * qr + 1);
             let row0 = &frame.data[r0 * frame.stride + frame.left..r0 * frame.stride + frame.left + 2 * w];
             let row1 = &frame.data[r1 * frame.stride + frame.left..r1 * frame.stride + frame.left + 2 * w];
+            let out = out_row.as_slice_mut().expect("rows of a standard-layout array are contiguous");
+            let sat_out = sat_row.as_slice_mut().expect("rows of a standard-layout array are contiguous");
             for qc in 0..w {
                 let v = [row0[2 * qc], row0[2 * qc + 1], row1[2 * qc], row1[2 * qc + 1]];
                 let mut cam = [0.0f64; 3];
                 let mut sat = false;
-                for s in 0..4 {
-                    // A true division (not a reciprocal multiply) keeps the identity path
-                    // bit-exact with (v − b)/(w − b).
-                    let n = (v[s] as f64 - frame.black[s]) / (frame.white - frame.black[s]);
+                for (s, &sample) in v.iter().enumerate() {
+                    let (n, saturated) = norm.get(s, sample);
                     cam[frame.sites[s] as usize] += n;
-                    sat |= v[s] as f64 >= frame.white;
+                    sat |= saturated;
                 }
                 cam[1] *= 0.5;
-                let px = to_output(cam, matrix);
-                out_row[[qc, 0]] = px[0];
-                out_row[[qc, 1]] = px[1];
-                out_row[[qc, 2]] = px[2];
-                sat_row[qc] = sat;
+                out[3 * qc..3 * qc + 3].copy_from_slice(&to_output(cam, matrix));
+                sat_out[qc] = sat;
             }
         });
     (rgb, saturated)
@@ -111,6 +130,8 @@ pub fn bilinear(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32>,
     let (h, w) = (frame.height, frame.width);
     let mut rgb = Array3::<f32>::zeros((h, w, 3));
     let mut saturated = Array2::<bool>::from_elem((h, w), false);
+    let norm = Normaliser::new(frame);
+    let normalised = |r: usize, c: usize| norm.get(CfaFrame::site(r, c), frame.sample(r, c));
     rgb.axis_iter_mut(Axis(0))
         .into_par_iter()
         .zip(saturated.axis_iter_mut(Axis(0)).into_par_iter())
@@ -124,7 +145,7 @@ pub fn bilinear(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32>,
                 for rr in r.saturating_sub(1)..(r + 2).min(h) {
                     for cc in c.saturating_sub(1)..(c + 2).min(w) {
                         let colour = frame.sites[CfaFrame::site(rr, cc)] as usize;
-                        let (n, s) = frame.normalised(rr, cc);
+                        let (n, s) = normalised(rr, cc);
                         sat |= s;
                         if colour != own || (rr == r && cc == c) {
                             sum[colour] += n;
@@ -134,7 +155,7 @@ pub fn bilinear(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32>,
                 }
                 let cam: [f64; 3] = std::array::from_fn(|k| {
                     if k == own {
-                        frame.normalised(r, c).0
+                        normalised(r, c).0
                     } else if count[k] > 0 {
                         sum[k] / count[k] as f64
                     } else {

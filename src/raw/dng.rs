@@ -435,7 +435,7 @@ mod tests {
 
     #[test]
     fn rationals_for_matrices_are_close() {
-        for v in [3.2409699419045226, -1.5373831775700939, 0.0556300796969936, -0.5] {
+        for v in [3.240_969_941_904_523, -1.537_383_177_570_094, 0.055_630_079_696_994, -0.5] {
             let (n, d) = signed_rational(v);
             // Half a unit of the chosen denominator, and that denominator as fine as fits i32.
             assert!((n as f64 / d as f64 - v).abs() <= 0.5 / d as f64 + 1e-17, "{v}");

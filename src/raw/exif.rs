@@ -195,6 +195,9 @@ pub fn exif_exposure_from_bytes(path: &Path, bytes: &[u8]) -> Result<ExifExposur
     Ok(out)
 }
 
+/// Bytes of a large TIFF-based file parsed first (see [`parse_exif`]).
+const TIFF_PREFIX_BYTES: usize = 1 << 20;
+
 /// How far into a file [`scan_embedded_tiff`] looks, and how many blocks it reads.
 const EMBEDDED_SCAN_BYTES: usize = 4 << 20;
 const EMBEDDED_SCAN_BLOCKS: usize = 8;
@@ -274,6 +277,13 @@ fn parse_exif(path: &Path, bytes: &[u8]) -> Result<exif::Exif, RawError> {
         }
         return partial(reader.read_raw(bytes)).map_err(|e| no_exif(e.to_string()));
     }
+    if bytes.len() > TIFF_PREFIX_BYTES && (bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*")) {
+        // A large TIFF-based raw keeps its IFDs near the start: parse a prefix strictly (no
+        // copy of the pixel data); any IFD beyond it makes that fail, and the whole is read.
+        if let Ok(exif) = exif::Reader::new().read_raw(bytes[..TIFF_PREFIX_BYTES].to_vec()) {
+            return Ok(exif);
+        }
+    }
     let mut cursor = BufReader::new(std::io::Cursor::new(bytes));
     let result = partial(reader.read_from_container(&mut cursor));
     result.map_err(|e| {
@@ -338,7 +348,7 @@ fn exposure_from_exif(exif: &exif::Exif) -> ExifExposure {
         Some(offset) => format!("{t}{offset}"),
         None => t,
     });
-    let out = ExifExposure {
+    ExifExposure {
         f_number,
         exposure_time,
         iso: uint(Tag::PhotographicSensitivity),
@@ -359,8 +369,7 @@ fn exposure_from_exif(exif: &exif::Exif) -> ExifExposure {
         capture_time,
         orientation: uint(Tag::Orientation).map(|v| v as u16),
         warnings,
-    };
-    out
+    }
 }
 
 /// Warnings for the exposure-critical values that are missing (`source` names where we looked).

@@ -3,7 +3,6 @@
 //! white levels, white balance and colour matrix. Missing values are `None` with a warning.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use rawler::cfa::CFAColor;
 use rawler::imgop::xyz::Illuminant;
@@ -11,9 +10,10 @@ use rawler::rawimage::RawPhotometricInterpretation;
 use rawler::RawImage;
 use serde::Serialize;
 
-use super::decode::{open_raw, OpenRaw};
+use super::decode::{map_file, open_raw, OpenRaw};
 use super::exif::{exif_exposure_from_bytes, missing_exposure_warnings, ExifExposure, Rational};
-use super::{read_file_bytes, RawError};
+use super::RawError;
+use rawler::rawsource::RawSource;
 
 /// Metadata of a raw (or LDR) frame.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -191,16 +191,17 @@ fn has_raw_extension(path: &Path) -> Option<String> {
 
 /// Reads metadata and, when decodable, the raw image (rawler) of `path`.
 pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawError> {
-    let bytes = Arc::new(read_file_bytes(path)?);
-    let content = sniff(&bytes);
+    let source = map_file(path)?;
+    let bytes = source.buf();
+    let content = sniff(bytes);
     if let (Some(kind @ ("JPEG" | "PNG" | "OpenEXR" | "Radiance HDR")), Some(ext)) = (content, has_raw_extension(path)) {
         return Err(RawError::UnsupportedFormat {
             path: path.to_path_buf(),
             reason: format!("the name says a .{ext} raw file but the content is a {kind} image; rename it if it is an LDR/HDR frame"),
         });
     }
-    match open_raw(path, bytes.clone()) {
-        Ok(raw) => Ok(load_raw(path, &bytes, &raw)),
+    match open_raw(path, &source) {
+        Ok(raw) => Ok(load_raw(path, &source, &raw)),
         // A TIFF-like file that rawler cannot open but whose name says raw is a damaged raw,
         // not a TIFF image.
         Err(RawError::UnsupportedFormat { reason, .. }) if has_raw_extension(path).is_some() => {
@@ -210,7 +211,7 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
             })
         }
         Err(RawError::UnsupportedFormat { .. }) if content.is_some() => {
-            Ok((load_image_file(path, &bytes, content.unwrap_or_default()), None))
+            Ok((load_image_file(path, bytes, content.unwrap_or_default()), None))
         }
         Err(RawError::UnsupportedFormat { reason, .. }) => Err(RawError::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -224,13 +225,13 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
 }
 
 /// Metadata of a non-raw image (JPEG, PNG, TIFF, OpenEXR, Radiance): EXIF if any, its size.
-fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata {
+fn load_image_file(path: &Path, bytes: &[u8], kind: &str) -> RawMetadata {
     let mut md = RawMetadata::empty(path, kind.to_string());
     match kind {
         "JPEG" | "PNG" | "TIFF" => match exif_exposure_from_bytes(path, bytes) {
             Ok(exif) => apply_exif(&mut md, &exif, true),
             Err(e) => {
-                md.warnings.push(format!("{}", strip_path(&e.to_string(), path)));
+                md.warnings.push(strip_path(&e.to_string(), path));
                 md.warnings.extend(missing_exposure_warnings(false, false, false, false, "the file"));
             }
         },
@@ -239,10 +240,10 @@ fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata
         )),
     }
     let dims = match kind {
-        "OpenEXR" => exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes[..]), false)
+        "OpenEXR" => exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
             .ok()
             .and_then(|m| m.headers.first().map(|h| (h.layer_size.width(), h.layer_size.height()))),
-        _ => image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+        _ => image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
             .ok()
             .and_then(|r| r.into_dimensions().ok())
@@ -280,10 +281,11 @@ fn rational(r: &rawler::formats::tiff::Rational) -> Option<Rational> {
     (r.d != 0).then(|| Rational::new(r.n as i64, r.d as i64))
 }
 
-fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, Option<RawImage>) {
+fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Option<RawImage>) {
+    let bytes = source.buf();
     let mut md = RawMetadata::empty(path, raw.format());
     // 1. rawler's metadata (EXIF + maker notes).
-    match raw.metadata(path) {
+    match raw.metadata(path, source) {
         Ok(m) => {
             let e = &m.exif;
             md.f_number = e.fnumber.as_ref().and_then(rational);
@@ -338,7 +340,7 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
         "the file's metadata",
     ));
     // 3. The raw image: layout, levels, colour.
-    let image = match raw.image(path, false) {
+    let image = match raw.image(path, source, false) {
         Ok(img) => {
             md.pixels_decodable = true;
             Some(img)
@@ -353,7 +355,7 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
     let layout = match &image {
         Some(img) => Some(img),
         None => {
-            dummy = raw.image(path, true).ok();
+            dummy = raw.image(path, source, true).ok();
             dummy.as_ref()
         }
     };

@@ -72,21 +72,30 @@ pub enum RawError {
     },
 }
 
-/// Reads a whole file, with clear errors for a missing file, a directory or an empty file.
-pub(crate) fn read_file_bytes(path: &Path) -> Result<Vec<u8>, RawError> {
-    if path.is_dir() {
+/// Checks that `path` is a readable, non-empty file (not a directory); returns its length.
+pub(crate) fn check_readable_file(path: &Path) -> Result<u64, RawError> {
+    let meta = std::fs::metadata(path).map_err(|source| RawError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if meta.is_dir() {
         return Err(RawError::IsDirectory {
             path: path.to_path_buf(),
         });
     }
-    let bytes = std::fs::read(path).map_err(|source| RawError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    if bytes.is_empty() {
+    if meta.len() == 0 {
         return Err(RawError::Empty {
             path: path.to_path_buf(),
         });
     }
-    Ok(bytes)
+    Ok(meta.len())
+}
+
+/// Reads a whole file, with clear errors for a missing file, a directory or an empty file.
+pub(crate) fn read_file_bytes(path: &Path) -> Result<Vec<u8>, RawError> {
+    check_readable_file(path)?;
+    std::fs::read(path).map_err(|source| RawError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
