@@ -30,6 +30,10 @@ real Kodak raw in ``../shared/data/raw/rawpy`` (when present), compare:
    LibRaw normalises every site by (white − smallest black) where the DNG specification
    (and luxcheck) use (white − that site's black); a channel is compared when its sites
    share one black level, after that exact factor ("pp ch" lists the channels compared).
+   LibRaw also moves odd ActiveArea margins to the next even row/column, and anchors the
+   BlackLevel pattern at the readout origin (DNG 1.4: at the ActiveArea, like CFAPattern);
+   for such a file the raw values and levels are compared in LibRaw's convention, develop
+   against the samples at the DNG ActiveArea, and postprocess is not comparable.
 5. **real raw** (Kodak DC50 KDC): levels, pattern and size exactly; samples to 8 codes,
    because rawler and LibRaw decode Kodak's RADC compression differently by a few codes.
 
@@ -60,16 +64,18 @@ except ImportError as exc:  # pragma: no cover - environment problem
 REPO = Path(__file__).resolve().parent.parent
 CFA_SITES = {"RGGB": [0, 1, 1, 2], "BGGR": [2, 1, 1, 0], "GRBG": [1, 0, 2, 1], "GBRG": [1, 2, 0, 1]}
 
-# (name, width, height, cfa, black (1 or 4 values), white, neutral)
+# (name, width, height, cfa, black (1 or 4 values), white, neutral, active area t,l,b,r)
 CASES = [
-    ("rggb-14bit", 64, 48, "RGGB", [512], 16383, None),
-    ("bggr-persite-odd", 37, 23, "BGGR", [60, 64, 66, 70], 4000, None),
-    ("grbg-16bit", 130, 66, "GRBG", [0], 65535, None),
-    ("gbrg-narrow", 250, 170, "GBRG", [1023], 1100, None),
-    ("rggb-12bit-wb", 96, 64, "RGGB", [256], 4095, [0.5, 1.0, 0.8]),
-    ("bggr-large", 402, 300, "BGGR", [2048, 2050, 2046, 2052], 15000, None),
+    ("rggb-14bit", 64, 48, "RGGB", [512], 16383, None, None),
+    ("bggr-persite-odd", 37, 23, "BGGR", [60, 64, 66, 70], 4000, None, None),
+    ("grbg-16bit", 130, 66, "GRBG", [0], 65535, None, None),
+    ("gbrg-narrow", 250, 170, "GBRG", [1023], 1100, None, None),
+    ("rggb-12bit-wb", 96, 64, "RGGB", [256], 4095, [0.5, 1.0, 0.8], None),
+    ("bggr-large", 402, 300, "BGGR", [2048, 2050, 2046, 2052], 15000, None, None),
     # LibRaw refuses images under 22×22 (dcraw's is_raw check), so this is the smallest.
-    ("grbg-22x22", 22, 22, "GRBG", [16], 1000, None),
+    ("grbg-22x22", 22, 22, "GRBG", [16], 1000, None, None),
+    # ActiveArea with odd offsets: CFA pattern and black levels are relative to it.
+    ("gbrg-active-area", 80, 60, "GBRG", [200, 210, 220, 230], 8000, None, [3, 5, 55, 73]),
 ]
 
 POSTPROCESS = dict(
@@ -185,6 +191,10 @@ def check_developed(luxcheck: str, path: Path, tmp: Path, raw: np.ndarray, black
     camera_sp = sp if identity else camera(sp)
     sp_err = ulp_ok(camera_sp, expected_sp, 0)
     bl_err = ulp_ok(bl if identity else camera(bl), bilinear(norm, sites), 2)
+    sp_abs = float(np.max(np.abs(camera_sp.astype(np.float64) - expected_sp))) if expected_sp.size else 0.0
+    if rawpy_obj is None:
+        return {"superpixel_ulp": sp_err, "superpixel_abs": sp_abs, "bilinear_ulp": bl_err,
+                "postprocess_codes": float("nan"), "pp_channels": "n/a", "identity_matrix": identity}
     # LibRaw: camera white balance normalised to its smallest multiplier (highlight clip mode).
     wb = np.array(rawpy_obj.camera_whitebalance[:3], dtype=np.float64)
     wb = wb / wb.min() if np.all(wb > 0) else np.ones(3)
@@ -206,7 +216,6 @@ def check_developed(luxcheck: str, path: Path, tmp: Path, raw: np.ndarray, black
         if valid.any():
             errors.append(float(np.max(np.abs(ours - pp[..., c])[valid])))
             channels += "RGB"[c]
-    sp_abs = float(np.max(np.abs(camera_sp.astype(np.float64) - expected_sp))) if expected_sp.size else 0.0
     return {"superpixel_ulp": sp_err, "superpixel_abs": sp_abs, "bilinear_ulp": bl_err,
             "postprocess_codes": max(errors, default=float("nan")), "pp_channels": channels,
             "identity_matrix": identity}
@@ -227,7 +236,7 @@ def main() -> int:
         tmp = args.keep or Path(tmpdir)
         tmp.mkdir(parents=True, exist_ok=True)
         rng = np.random.default_rng(20261214)
-        for name, w, h, cfa, black, white, neutral in CASES:
+        for name, w, h, cfa, black, white, neutral, area in CASES:
             b4 = np.array(black * 4 if len(black) == 1 else black, dtype=np.float64)
             lo, hi = max(0, int(b4.min()) - 20), min(65535, white + 20)
             samples = rng.integers(lo, hi, size=(h, w), endpoint=True).astype("<u2")
@@ -239,23 +248,47 @@ def main() -> int:
                    "-o", str(dng)]
             if neutral:
                 cmd += ["--neutral", ",".join(map(str, neutral))]
+            if area:
+                cmd += ["--active-area", ",".join(map(str, area))]
             run(cmd)
+            top, left = (area[0], area[1]) if area else (0, 0)
+            active = samples[area[0]:area[2], area[1]:area[3]] if area else samples
             with rawpy.imread(str(dng)) as r:
+                # LibRaw moves odd ActiveArea margins to the next even row/column (keeping the
+                # CFA phase of the readout), so its visible image may start (1, 1) later.
+                dt, dl = r.sizes.top_margin - top, r.sizes.left_margin - left
                 raw = r.raw_image_visible.copy()
+                expected_raw = samples[r.sizes.top_margin:r.sizes.top_margin + r.sizes.height,
+                                       r.sizes.left_margin:r.sizes.left_margin + r.sizes.width]
                 rb, rw, colours = rawpy_levels(r)
-                raw_mismatch = int(np.count_nonzero(raw != samples)) if raw.shape == samples.shape else -1
-                levels_ok = (np.array_equal(rb, b4) and rw == white and colours == CFA_SITES[cfa])
+                raw_mismatch = int(np.count_nonzero(raw != expected_raw)) if raw.shape == expected_raw.shape else -1
+                # Our pattern seen from LibRaw's origin (dt, dl) inside the active area. LibRaw
+                # anchors the BlackLevel repeat pattern at the readout origin, where DNG 1.4
+                # (and luxcheck) anchor it at the ActiveArea's top-left, like CFAPattern.
+                shifted = [((s // 2 + dt) % 2) * 2 + (s % 2 + dl) % 2 for s in range(4)]
+                tm, lm = r.sizes.top_margin, r.sizes.left_margin
+                libraw_black = [((tm + s // 2) % 2) * 2 + (lm + s % 2) % 2 for s in range(4)]
+                levels_ok = (np.array_equal(rb, b4[libraw_black]) and rw == white
+                             and colours == [CFA_SITES[cfa][i] for i in shifted])
                 wb = list(r.camera_whitebalance[:3])
                 expected_wb = [1.0, 1.0, 1.0] if not neutral else [1 / n for n in neutral]
                 wb_ok = np.allclose(np.array(wb) / wb[1], np.array(expected_wb) / expected_wb[1], rtol=1e-6)
-                res = check_developed(args.luxcheck, dng, tmp, raw, rb, rw, colours, r)
+                if (dt, dl) == (0, 0):
+                    res = check_developed(args.luxcheck, dng, tmp, raw, rb, rw, colours, r)
+                else:
+                    # Quads are not aligned with LibRaw's: develop is checked against the
+                    # samples rawpy confirmed (DNG semantics), postprocess is not comparable.
+                    res = check_developed(args.luxcheck, dng, tmp, active, b4, float(white),
+                                          CFA_SITES[cfa], None)
             # Exact for the identity camera; through the inverse of a white-balance matrix
             # applied to float32 output, a few ulp (≤ 16).
             sp_tol, bl_tol = (0, 2) if res["identity_matrix"] else (16, 16)
+            pp_ok = res["pp_channels"] == "n/a" or res["postprocess_codes"] <= 2
             ok = (raw_mismatch == 0 and levels_ok and wb_ok and res["superpixel_ulp"] <= sp_tol
-                  and res["bilinear_ulp"] <= bl_tol and res["postprocess_codes"] <= 2)
+                  and res["bilinear_ulp"] <= bl_tol and pp_ok)
             failures += not ok
-            rows.append((name, f"{w}x{h}", cfa, "/".join(map(str, black)), white, raw_mismatch,
+            size = f"{w}x{h}" + (f" [{area[3] - area[1]}x{area[2] - area[0]}]" if area else "")
+            rows.append((name, size, cfa, "/".join(map(str, black)), white, raw_mismatch,
                          "ok" if levels_ok and wb_ok else "DIFF", res["superpixel_ulp"], res["bilinear_ulp"],
                          res["postprocess_codes"], res["pp_channels"], "ok" if ok else "FAIL"))
         data = shared_data()
@@ -280,7 +313,7 @@ def main() -> int:
             failures += not ok
             rows.append(("RAW_KODAK_DC50", f"{raw.shape[1]}x{raw.shape[0]}", "".join("RGB"[c] for c in colours),
                          "/".join(str(int(v)) for v in rb), int(rw), "n/a", "ok" if levels_ok else "DIFF",
-                         f"{res['superpixel_abs'] * rw:.2f} codes", res["bilinear_ulp"], res["postprocess_codes"],
+                         f"{res['superpixel_abs'] * rw:.2f} codes", "n/a", res["postprocess_codes"],
                          res["pp_channels"], "ok" if ok else "FAIL"))
     header = ("case", "size", "cfa", "black", "white", "raw≠", "levels", "sp ulp", "bl ulp", "pp codes", "pp ch",
               "status")

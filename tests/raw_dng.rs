@@ -334,3 +334,40 @@ fn cli_develop_writes_exr_with_exposure_attributes_and_mask() {
     }
     assert!(!Path::new(&dir.path().join("never.exr")).exists());
 }
+
+#[test]
+fn active_area_is_cropped_with_pattern_and_black_relative_to_it() {
+    // 40×30 readout, ActiveArea top 3, left 5, bottom 27, right 37 (odd offsets, so the
+    // pattern at the readout origin differs from the one at the active area's origin).
+    let mut f = random_frame(21, 40, 30, CfaPattern::Rggb, [100, 110, 120, 130], 4000);
+    f.active_area = Some([3, 5, 27, 37]);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("area.dng");
+    write_dng(&path, &f).unwrap();
+    let md = read_metadata(&path).unwrap();
+    assert_eq!(md.active_area, Some([5, 3, 32, 24]));
+    assert_eq!((md.width, md.height), (Some(32), Some(24)));
+    assert_eq!(md.cfa_pattern.as_deref(), Some("RGGB"));
+    assert_eq!(md.black_level, Some([100.0, 110.0, 120.0, 130.0]));
+    let sp = develop(&path, &DevelopOptions::default()).unwrap();
+    assert_eq!(sp.image.pixels.dim(), (12, 16, 3));
+    for qr in 0..12 {
+        for qc in 0..16 {
+            let mut expected = [0.0f64; 3];
+            for s in 0..4 {
+                let (r, c) = (2 * qr + s / 2, 2 * qc + s % 2); // within the active area
+                let v = f.data[(3 + r) * 40 + 5 + c] as f64;
+                let b = f.black_level[s] as f64;
+                expected[f.cfa.colour_at(r, c)] += (v - b) / (4000.0 - b);
+            }
+            expected[1] /= 2.0;
+            for (k, e) in expected.iter().enumerate() {
+                assert_eq!(sp.image.pixels[[qr, qc, k]], *e as f32, "({qr},{qc},{k})");
+            }
+        }
+    }
+    // An active area outside the image is refused, naming the field.
+    f.active_area = Some([0, 0, 31, 40]);
+    let e = write_dng(&dir.path().join("bad.dng"), &f).unwrap_err().to_string();
+    assert!(e.contains("active_area"), "{e}");
+}

@@ -34,6 +34,9 @@ pub struct Args {
     /// AsShotNeutral r,g,b (default 1,1,1); ColorMatrix1 is the inverse sRGB NPM.
     #[arg(long)]
     pub neutral: Option<String>,
+    /// ActiveArea top,left,bottom,right (DNG order); CFA and black levels are relative to it.
+    #[arg(long)]
+    pub active_area: Option<String>,
     /// FNumber, e.g. 2.8 or 28/10.
     #[arg(long)]
     pub f_number: Option<Rational>,
@@ -95,6 +98,11 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         let n: Vec<f64> = numbers(n, "neutral")?;
         let [r, g, b] = n.as_slice() else { bail!("--neutral: give r,g,b") };
         frame.as_shot_neutral = [*r, *g, *b];
+    }
+    if let Some(a) = &args.active_area {
+        let a: Vec<u32> = numbers(a, "active-area")?;
+        let [t, l, b, r] = a.as_slice() else { bail!("--active-area: give top,left,bottom,right") };
+        frame.active_area = Some([*t, *l, *b, *r]);
     }
     frame.exposure.f_number = args.f_number;
     frame.exposure.exposure_time = args.exposure_time;

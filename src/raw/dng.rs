@@ -88,13 +88,17 @@ pub struct DngFrame {
     pub width: u32,
     /// Image height in pixels.
     pub height: u32,
-    /// Bayer pattern of the top-left 2×2 block.
+    /// Bayer pattern of the top-left 2×2 block of the active area (DNG: CFAPattern is
+    /// relative to ActiveArea).
     pub cfa: CfaPattern,
     /// Raw samples, row-major, `width × height` values.
     pub data: Vec<u16>,
-    /// Black level of each site of the 2×2 pattern in reading order (BlackLevel 50714;
-    /// written with BlackLevelRepeatDim 2×2 only when the four differ).
+    /// Black level of each site of the 2×2 pattern (at the active area's origin) in reading
+    /// order (BlackLevel 50714; written with BlackLevelRepeatDim 2×2 only when the four differ).
     pub black_level: [u16; 4],
+    /// ActiveArea (50829) as DNG orders it: top, left, bottom, right (exclusive), in pixels;
+    /// `None` = the whole image.
+    pub active_area: Option<[u32; 4]>,
     /// White level (WhiteLevel 50717): the sample value at which the sensor saturates.
     pub white_level: u16,
     /// ColorMatrix1 (50721): XYZ → camera RGB for the D65 calibration illuminant (row-major).
@@ -130,6 +134,7 @@ impl DngFrame {
             cfa,
             data,
             black_level: [black_level; 4],
+            active_area: None,
             white_level,
             color_matrix1: invert_3x3(Colourspace::Srgb.normalised_primary_matrix()),
             as_shot_neutral: [1.0, 1.0, 1.0],
@@ -163,6 +168,19 @@ impl DngFrame {
                 "black_level",
                 format!("must be below the white level {}, got {b}", self.white_level),
             ));
+        }
+        if let Some([top, left, bottom, right]) = self.active_area {
+            if top >= bottom || left >= right || bottom > self.height || right > self.width {
+                return Err(bad(
+                    "active_area",
+                    format!(
+                        "[top, left, bottom, right] = {:?} must be a non-empty rectangle inside {}×{}",
+                        [top, left, bottom, right],
+                        self.width,
+                        self.height
+                    ),
+                ));
+            }
         }
         if self.color_matrix1.iter().flatten().any(|v| !v.is_finite()) {
             return Err(bad("color_matrix1", "must be finite".into()));
@@ -335,7 +353,8 @@ fn exif_entries(path: &Path, e: &ExifExposure) -> Result<Vec<(u16, Field)>, RawE
 /// Layout (Adobe DNG Specification 1.4.0.0; TIFF 6.0): little-endian header, IFD 0 holding
 /// the raw CFA image (NewSubfileType 0, PhotometricInterpretation 32803, CFARepeatPatternDim
 /// 2×2, CFAPattern, BlackLevel, WhiteLevel, ColorMatrix1 with CalibrationIlluminant1 = D65,
-/// AsShotNeutral, DNGVersion 1.4), an Exif IFD (34665), then one uncompressed 16-bit strip.
+/// AsShotNeutral, DNGVersion 1.4, optional ActiveArea), an Exif IFD (34665), then one
+/// uncompressed 16-bit strip.
 pub fn write_dng(path: &Path, frame: &DngFrame) -> Result<(), RawError> {
     frame.validate(path)?;
     let (w, h) = (frame.width, frame.height);
@@ -385,6 +404,9 @@ pub fn write_dng(path: &Path, frame: &DngFrame) -> Result<(), RawError> {
             (50778, Field::Short(vec![21])), // CalibrationIlluminant1 = D65
         ];
         e.extend(black_entries.iter().cloned());
+        if let Some(area) = frame.active_area {
+            e.push((50829, Field::Long(area.to_vec())));
+        }
         e
     };
     // Sizes do not depend on the offsets, so lay out once with placeholders, then for real.
