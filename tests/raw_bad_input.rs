@@ -149,3 +149,39 @@ fn unwritable_output_is_an_error_naming_it() {
     assert_eq!(code, 2);
     assert!(err.contains("CIE RGB"), "{err}");
 }
+
+#[test]
+fn develop_handles_every_shared_raw_file() {
+    let Some(data) = common::shared_data_or_skip("develop_handles_every_shared_raw_file") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut developed = 0;
+    for sub in ["exiftool", "exiv2", "rawpy"] {
+        for entry in std::fs::read_dir(data.join("raw").join(sub)).unwrap() {
+            let path = entry.unwrap().path();
+            let exr = dir.path().join("out.exr");
+            let (code, out, err) =
+                common::run_luxcheck(["--json".as_ref(), "develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()]);
+            assert!(!err.contains("panicked") && !err.contains("internal error"), "{}: {err}", path.display());
+            if path.extension().is_some_and(|e| e == "KDC") {
+                // The one file with pixels: 768×512 → superpixel 384×256, with rawler's exposure.
+                assert_eq!(code, 0, "{err}");
+                let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+                assert_eq!((v["width"].as_u64(), v["height"].as_u64()), (Some(384), Some(256)));
+                assert_eq!(v["f_number"], 6.2);
+                assert_eq!(v["exposure_time"], 0.00435);
+                assert!(v["iso"].is_null());
+                assert!(v["warnings"].to_string().contains("iso missing"));
+                let img = luxcheck::image::read_image(&exr).unwrap();
+                assert!(img.pixels.iter().all(|v| v.is_finite()));
+                developed += 1;
+            } else {
+                assert_eq!(code, 2, "{}: {out}", path.display());
+                assert!(err.contains(&path.display().to_string()), "{err}");
+                assert!(!exr.exists());
+            }
+        }
+    }
+    assert_eq!(developed, 1);
+}

@@ -371,3 +371,25 @@ fn active_area_is_cropped_with_pattern_and_black_relative_to_it() {
     let e = write_dng(&dir.path().join("bad.dng"), &f).unwrap_err().to_string();
     assert!(e.contains("active_area"), "{e}");
 }
+
+#[test]
+fn a_dng_without_white_level_says_it_is_guessed() {
+    let f = random_frame(31, 32, 24, CfaPattern::Rggb, [64; 4], 1000);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nowhite.dng");
+    write_dng(&path, &f).unwrap();
+    // Rename the WhiteLevel entry (tag 50717 = 0xC61D, SHORT) in IFD 0 to a private tag.
+    let mut bytes = std::fs::read(&path).unwrap();
+    let at = bytes.windows(4).position(|w| w == [0x1D, 0xC6, 0x03, 0x00]).expect("WhiteLevel entry");
+    bytes[at..at + 2].copy_from_slice(&65000u16.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    let md = read_metadata(&path).unwrap();
+    // rawler falls back to the bit depth: 16 bits → 65535.
+    assert_eq!(md.white_level, Some(65535));
+    assert!(md.white_level_guessed);
+    assert_eq!(md.white_level_source.as_deref(), Some("bit depth"));
+    assert!(md.warnings.iter().any(|w| w.contains("guessed")), "{:?}", md.warnings);
+    let out = develop(&path, &DevelopOptions::default()).unwrap();
+    assert!(out.warnings.iter().any(|w| w.contains("guessed")));
+    assert_eq!(out.image.attributes["white_level_guessed"], "true");
+}
