@@ -20,7 +20,9 @@ const HEIGHT: u32 = 4000;
 
 /// The 24 MP test frame, written once into `target/bench-raw/`.
 fn test_dng() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("bench-raw");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("bench-raw");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("24mp-rggb-14bit.dng");
     if !path.exists() {
@@ -34,7 +36,11 @@ fn test_dng() -> PathBuf {
             })
             .collect();
         let mut f = DngFrame::linear_srgb_camera(WIDTH, HEIGHT, CfaPattern::Rggb, data, 512, 16383);
-        f.color_matrix1 = [[0.6722, -0.0635, -0.0963], [-0.4287, 1.2460, 0.2028], [-0.0908, 0.2162, 0.5668]];
+        f.color_matrix1 = [
+            [0.6722, -0.0635, -0.0963],
+            [-0.4287, 1.2460, 0.2028],
+            [-0.0908, 0.2162, 0.5668],
+        ];
         f.as_shot_neutral = [0.47, 1.0, 0.63];
         f.exposure.f_number = Some(Rational::new(8, 1));
         f.exposure.exposure_time = Some(Rational::new(1, 125));
@@ -80,7 +86,10 @@ for f in (decode, develop):
 "#;
     let out = Command::new(python()).arg("-c").arg(script).arg(path).output().ok()?;
     if !out.status.success() {
-        eprintln!("rawpy unavailable: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or(""));
+        eprintln!(
+            "rawpy unavailable: {}",
+            String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")
+        );
         return None;
     }
     let text = String::from_utf8_lossy(&out.stdout);
@@ -105,7 +114,9 @@ fn decode_bench(c: &mut Criterion) {
     let path = test_dng();
     let opts = DevelopOptions::default();
     let mut g = c.benchmark_group("raw_decode_24mp");
-    g.sample_size(10).measurement_time(Duration::from_secs(8)).warm_up_time(Duration::from_secs(1));
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(8))
+        .warm_up_time(Duration::from_secs(1));
     g.bench_function("develop_superpixel", |b| b.iter(|| develop(&path, &opts).unwrap()));
     g.bench_function("rawler_decode_only", |b| {
         b.iter(|| {
@@ -128,15 +139,28 @@ fn main() {
         develop(&path, &DevelopOptions::default()).unwrap();
     });
     let bilinear = median_time(|| {
-        develop(&path, &DevelopOptions { demosaic: Demosaic::Bilinear, ..Default::default() }).unwrap();
+        develop(
+            &path,
+            &DevelopOptions {
+                demosaic: Demosaic::Bilinear,
+                ..Default::default()
+            },
+        )
+        .unwrap();
     });
-    println!("luxcheck develop superpixel (24 MP): {:.1} ms (target ≤ 300 ms)", ours * 1e3);
+    println!(
+        "luxcheck develop superpixel (24 MP): {:.1} ms (target ≤ 300 ms)",
+        ours * 1e3
+    );
     println!("luxcheck develop bilinear   (24 MP): {:.1} ms", bilinear * 1e3);
     match rawpy_times(&path) {
         Some((decode, half)) => {
             println!("rawpy imread + raw_image_visible:    {:.1} ms", decode * 1e3);
             println!("rawpy postprocess half_size linear:  {:.1} ms", half * 1e3);
-            println!("ratio luxcheck superpixel / rawpy half-size postprocess: {:.2}", ours / half);
+            println!(
+                "ratio luxcheck superpixel / rawpy half-size postprocess: {:.2}",
+                ours / half
+            );
         }
         None => println!("rawpy not timed (no Python with rawpy; set LUXCHECK_PYTHON)"),
     }

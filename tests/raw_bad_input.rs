@@ -11,15 +11,24 @@ fn assert_clean_cli_error(args: &[&std::ffi::OsStr], named: &Path) {
     let (code, out, err) = common::run_luxcheck(args);
     assert_eq!(code, 2, "{args:?}: exit {code}, stdout {out}, stderr {err}");
     assert!(err.starts_with("error: "), "{args:?}: {err}");
-    assert!(err.contains(&named.display().to_string()), "{args:?}: error does not name the file: {err}");
-    assert!(!err.contains("panicked") && !err.contains("internal error"), "{args:?}: {err}");
+    assert!(
+        err.contains(&named.display().to_string()),
+        "{args:?}: error does not name the file: {err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("internal error"),
+        "{args:?}: {err}"
+    );
     assert_eq!(err.lines().count(), 1, "{args:?}: one line expected: {err}");
 }
 
 fn inspect_and_develop_fail(path: &Path, out_dir: &Path) {
     let exr = out_dir.join("never.exr");
     assert_clean_cli_error(&["inspect".as_ref(), path.as_os_str()], path);
-    assert_clean_cli_error(&["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()], path);
+    assert_clean_cli_error(
+        &["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()],
+        path,
+    );
     assert!(!exr.exists(), "{}: output written despite the error", path.display());
 }
 
@@ -63,9 +72,18 @@ fn a_jpeg_named_cr2_and_garbage_are_refused() {
     inspect_and_develop_fail(&fake, dir.path());
 
     let garbage = dir.path().join("noise.nef");
-    std::fs::write(&garbage, (0..5000u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8).collect::<Vec<_>>()).unwrap();
+    std::fs::write(
+        &garbage,
+        (0..5000u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
     let e = read_metadata(&garbage).unwrap_err();
-    assert!(matches!(e, RawError::Decode { .. } | RawError::UnsupportedFormat { .. }), "{e}");
+    assert!(
+        matches!(e, RawError::Decode { .. } | RawError::UnsupportedFormat { .. }),
+        "{e}"
+    );
     inspect_and_develop_fail(&garbage, dir.path());
 }
 
@@ -76,7 +94,16 @@ fn truncated_dngs_never_panic() {
     let bytes = std::fs::read(&good).unwrap();
     let strip_start = bytes.len() - 64 * 48 * 2;
     // Inside the header, inside IFD 0, inside the Exif IFD, at the strip, mid-strip, one short.
-    for len in [3, 8, 30, 200, strip_start - 10, strip_start, strip_start + 1000, bytes.len() - 1] {
+    for len in [
+        3,
+        8,
+        30,
+        200,
+        strip_start - 10,
+        strip_start,
+        strip_start + 1000,
+        bytes.len() - 1,
+    ] {
         let path = dir.path().join(format!("cut{len}.dng"));
         std::fs::write(&path, &bytes[..len]).unwrap();
         match develop(&path, &DevelopOptions::default()) {
@@ -84,11 +111,17 @@ fn truncated_dngs_never_panic() {
             Err(e) => assert!(e.to_string().contains(&path.display().to_string()), "{e}"),
         }
         let exr = dir.path().join("never.exr");
-        assert_clean_cli_error(&["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()], &path);
+        assert_clean_cli_error(
+            &["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()],
+            &path,
+        );
         assert!(!exr.exists());
         // inspect may still report metadata (with a warning) when the IFDs survived.
         let (code, out, err) = common::run_luxcheck(["--json".as_ref(), "inspect".as_ref(), path.as_os_str()]);
-        assert!(!err.contains("panicked") && !err.contains("internal error"), "{len}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("internal error"),
+            "{len}: {err}"
+        );
         match code {
             0 => assert!(out.contains("pixels could not be decoded"), "{len}: {out}"),
             2 => assert!(err.contains(&path.display().to_string()), "{len}: {err}"),
@@ -103,7 +136,12 @@ fn truncated_real_raws_never_panic() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for name in ["rawpy/RAW_KODAK_DC50.KDC", "exiftool/Nikon.nef", "exiftool/PhaseOne.iiq", "exiftool/CanonRaw.cr3"] {
+    for name in [
+        "rawpy/RAW_KODAK_DC50.KDC",
+        "exiftool/Nikon.nef",
+        "exiftool/PhaseOne.iiq",
+        "exiftool/CanonRaw.cr3",
+    ] {
         let bytes = std::fs::read(data.join("raw").join(name)).unwrap();
         let file = Path::new(name).file_name().unwrap().to_string_lossy().to_string();
         for fraction in [0.01, 0.1, 0.5, 0.9, 0.999] {
@@ -114,9 +152,15 @@ fn truncated_real_raws_never_panic() {
             if let Ok(md) = read_metadata(&path) {
                 assert!(!md.pixels_decodable || name.ends_with(".KDC"), "{name} at {len}");
             }
-            assert!(develop(&path, &DevelopOptions::default()).is_err(), "{name} at {len} developed");
+            assert!(
+                develop(&path, &DevelopOptions::default()).is_err(),
+                "{name} at {len} developed"
+            );
             let exr = dir.path().join("never.exr");
-            assert_clean_cli_error(&["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()], &path);
+            assert_clean_cli_error(
+                &["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()],
+                &path,
+            );
         }
     }
 }
@@ -127,16 +171,27 @@ fn metadata_only_files_fail_develop_with_the_reason() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for name in ["exiv2/IMG_1361.dng", "exiftool/CanonRaw.cr2", "exiftool/Nikon.nef", "exiftool/Sigma.x3f"] {
+    for name in [
+        "exiv2/IMG_1361.dng",
+        "exiftool/CanonRaw.cr2",
+        "exiftool/Nikon.nef",
+        "exiftool/Sigma.x3f",
+    ] {
         let path = data.join("raw").join(name);
         let e = develop(&path, &DevelopOptions::default()).unwrap_err();
         assert!(matches!(e, RawError::NoPixels { .. }), "{name}: {e}");
         let exr = dir.path().join("never.exr");
-        assert_clean_cli_error(&["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()], &path);
+        assert_clean_cli_error(
+            &["develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()],
+            &path,
+        );
     }
     // The non-raw images in raw/exiftool are refused by develop, described by inspect.
     let hdr = data.join("raw/exiftool/Radiance.hdr");
-    assert!(matches!(develop(&hdr, &DevelopOptions::default()), Err(RawError::NoPixels { .. })));
+    assert!(matches!(
+        develop(&hdr, &DevelopOptions::default()),
+        Err(RawError::NoPixels { .. })
+    ));
 }
 
 #[test]
@@ -144,8 +199,18 @@ fn unwritable_output_is_an_error_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     let good = small_dng(dir.path());
     let exr = dir.path().join("no/such/folder/out.exr");
-    assert_clean_cli_error(&["develop".as_ref(), good.as_os_str(), "-o".as_ref(), exr.as_os_str()], &exr);
-    let (code, _, err) = common::run_luxcheck(["develop".as_ref(), good.as_os_str(), "-o".as_ref(), "x.exr".as_ref(), "--colourspace".as_ref(), "CIE RGB".as_ref()]);
+    assert_clean_cli_error(
+        &["develop".as_ref(), good.as_os_str(), "-o".as_ref(), exr.as_os_str()],
+        &exr,
+    );
+    let (code, _, err) = common::run_luxcheck([
+        "develop".as_ref(),
+        good.as_os_str(),
+        "-o".as_ref(),
+        "x.exr".as_ref(),
+        "--colourspace".as_ref(),
+        "CIE RGB".as_ref(),
+    ]);
     assert_eq!(code, 2);
     assert!(err.contains("CIE RGB"), "{err}");
 }
@@ -161,9 +226,18 @@ fn develop_handles_every_shared_raw_file() {
         for entry in std::fs::read_dir(data.join("raw").join(sub)).unwrap() {
             let path = entry.unwrap().path();
             let exr = dir.path().join("out.exr");
-            let (code, out, err) =
-                common::run_luxcheck(["--json".as_ref(), "develop".as_ref(), path.as_os_str(), "-o".as_ref(), exr.as_os_str()]);
-            assert!(!err.contains("panicked") && !err.contains("internal error"), "{}: {err}", path.display());
+            let (code, out, err) = common::run_luxcheck([
+                "--json".as_ref(),
+                "develop".as_ref(),
+                path.as_os_str(),
+                "-o".as_ref(),
+                exr.as_os_str(),
+            ]);
+            assert!(
+                !err.contains("panicked") && !err.contains("internal error"),
+                "{}: {err}",
+                path.display()
+            );
             if path.extension().is_some_and(|e| e == "KDC") {
                 // The one file with pixels: 768×512 → superpixel 384×256, with rawler's exposure.
                 assert_eq!(code, 0, "{err}");

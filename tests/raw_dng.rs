@@ -7,9 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use luxcheck::raw::{
-    develop, read_metadata, write_dng, CfaPattern, Demosaic, DevelopOptions, DngFrame, Rational,
-};
+use luxcheck::raw::{develop, read_metadata, write_dng, CfaPattern, Demosaic, DevelopOptions, DngFrame, Rational};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -55,7 +53,10 @@ fn rawler_reads_back_samples_levels_pattern_and_exposure() {
         let src = rawler::rawsource::RawSource::new(&path).unwrap();
         let decoder = rawler::get_decoder(&src).unwrap();
         let img = decoder.raw_image(&src, &Default::default(), false).unwrap();
-        assert_eq!((img.width, img.height, img.cpp), (f.width as usize, f.height as usize, 1));
+        assert_eq!(
+            (img.width, img.height, img.cpp),
+            (f.width as usize, f.height as usize, 1)
+        );
         match &img.data {
             rawler::RawImageData::Integer(d) => assert!(d == &f.data, "case {i}: samples differ"),
             _ => panic!("case {i}: float data"),
@@ -129,9 +130,15 @@ fn read_ifd(bytes: &[u8], offset: usize) -> std::collections::BTreeMap<u16, Fiel
             2 => Field::Ascii(String::from_utf8(bytes[data..data + count - 1].to_vec()).unwrap()),
             3 => Field::Unsigned((0..count).map(|i| u16_at(data + 2 * i) as u64).collect()),
             4 => Field::Unsigned((0..count).map(|i| u32_at(data + 4 * i) as u64).collect()),
-            5 => Field::Rational((0..count).map(|i| (u32_at(data + 8 * i), u32_at(data + 8 * i + 4))).collect()),
+            5 => Field::Rational(
+                (0..count)
+                    .map(|i| (u32_at(data + 8 * i), u32_at(data + 8 * i + 4)))
+                    .collect(),
+            ),
             10 => Field::SRational(
-                (0..count).map(|i| (u32_at(data + 8 * i) as i32, u32_at(data + 8 * i + 4) as i32)).collect(),
+                (0..count)
+                    .map(|i| (u32_at(data + 8 * i) as i32, u32_at(data + 8 * i + 4) as i32))
+                    .collect(),
             ),
             other => panic!("unexpected TIFF type {other} for tag {tag}"),
         };
@@ -171,18 +178,25 @@ fn an_independent_tiff_reading_sees_the_dng_tags_and_strip() {
     let inv = luxcheck::photometry::colourspace::invert_3x3(
         luxcheck::photometry::Colourspace::Srgb.normalised_primary_matrix(),
     );
-    let SRational(cm) = &ifd0[&50721] else { panic!("ColorMatrix1 type") };
+    let SRational(cm) = &ifd0[&50721] else {
+        panic!("ColorMatrix1 type")
+    };
     assert_eq!(cm.len(), 9);
     for (k, (n, den)) in cm.iter().enumerate() {
         assert!(*den >= 100_000_000);
         assert!((*n as f64 / *den as f64 - inv[k / 3][k % 3]).abs() <= 0.5 / *den as f64 + 1e-16);
     }
     assert_eq!(ifd0[&50728], Rational(vec![(1_000_000_000, 1_000_000_000); 3]));
-    let (Unsigned(offset), Unsigned(count)) = (&ifd0[&273], &ifd0[&279]) else { panic!() };
+    let (Unsigned(offset), Unsigned(count)) = (&ifd0[&273], &ifd0[&279]) else {
+        panic!()
+    };
     let (offset, count) = (offset[0] as usize, count[0] as usize);
     assert_eq!(count, 37 * 23 * 2);
     assert_eq!(offset + count, bytes.len());
-    let strip: Vec<u16> = bytes[offset..].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect();
+    let strip: Vec<u16> = bytes[offset..]
+        .chunks_exact(2)
+        .map(|b| u16::from_le_bytes([b[0], b[1]]))
+        .collect();
     assert_eq!(strip, f.data);
     // Exif IFD: the rationals exactly as given.
     let Unsigned(exif_offset) = &ifd0[&34665] else { panic!() };
@@ -258,7 +272,11 @@ fn white_balance_and_colour_matrix_make_a_neutral_grey() {
     // balance and camera → sRGB every channel equals the green normalised value
     // (row-normalised matrix: camera white ↦ working white). Tolerance 1e-6: f32 storage
     // of the matrix in rawler (~6e-8 relative) times entries of magnitude ≤ 3.
-    let cm = [[0.6722, -0.0635, -0.0963], [-0.4287, 1.2460, 0.2028], [-0.0908, 0.2162, 0.5668]];
+    let cm = [
+        [0.6722, -0.0635, -0.0963],
+        [-0.4287, 1.2460, 0.2028],
+        [-0.0908, 0.2162, 0.5668],
+    ];
     let neutral = [0.5, 1.0, 0.8];
     let (w, h) = (8u32, 6u32);
     let (black, white) = (100u16, 4100u16);
@@ -277,7 +295,14 @@ fn white_balance_and_colour_matrix_make_a_neutral_grey() {
     let path = dir.path().join("wb.dng");
     write_dng(&path, &f).unwrap();
     for cs in [luxcheck::Colourspace::Srgb, luxcheck::Colourspace::AcesCg] {
-        let out = develop(&path, &DevelopOptions { colourspace: cs, ..Default::default() }).unwrap();
+        let out = develop(
+            &path,
+            &DevelopOptions {
+                colourspace: cs,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         for v in out.image.pixels.iter() {
             assert!((*v as f64 - green_norm).abs() < 1e-6, "{cs}: {v}");
         }
@@ -320,8 +345,22 @@ fn cli_develop_writes_exr_with_exposure_attributes_and_mask() {
     assert_eq!(v["demosaic"], "superpixel");
     let img = luxcheck::image::read_image(&exr).unwrap();
     assert_eq!(img.pixels.dim(), (15, 20, 3));
-    for key in ["f_number", "exposure_time", "iso", "focal_length_mm", "make", "model", "white_level", "black_level", "demosaic"] {
-        assert!(img.attributes.contains_key(key), "attribute {key} missing: {:?}", img.attributes.keys());
+    for key in [
+        "f_number",
+        "exposure_time",
+        "iso",
+        "focal_length_mm",
+        "make",
+        "model",
+        "white_level",
+        "black_level",
+        "demosaic",
+    ] {
+        assert!(
+            img.attributes.contains_key(key),
+            "attribute {key} missing: {:?}",
+            img.attributes.keys()
+        );
     }
     assert_eq!(img.attributes["iso"], "400");
     assert_eq!(img.attributes["white_level"], "16383");
@@ -380,7 +419,10 @@ fn a_dng_without_white_level_says_it_is_guessed() {
     write_dng(&path, &f).unwrap();
     // Rename the WhiteLevel entry (tag 50717 = 0xC61D, SHORT) in IFD 0 to a private tag.
     let mut bytes = std::fs::read(&path).unwrap();
-    let at = bytes.windows(4).position(|w| w == [0x1D, 0xC6, 0x03, 0x00]).expect("WhiteLevel entry");
+    let at = bytes
+        .windows(4)
+        .position(|w| w == [0x1D, 0xC6, 0x03, 0x00])
+        .expect("WhiteLevel entry");
     bytes[at..at + 2].copy_from_slice(&65000u16.to_le_bytes());
     std::fs::write(&path, &bytes).unwrap();
     let md = read_metadata(&path).unwrap();

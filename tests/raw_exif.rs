@@ -23,21 +23,120 @@ struct Expected {
 }
 
 const FILES: &[Expected] = &[
-    Expected { file: "exiftool/CanonRaw.cr2", make: Some("Canon"), model: Some("Canon EOS 350D DIGITAL"), f_number: Some((80, 10)), exposure_time: Some((1, 15)), iso: Some(400), focal_length: Some((55, 1)), focal_length_35mm: None },
-    Expected { file: "exiftool/CanonRaw.cr3", make: Some("Canon"), model: Some("Canon EOS M50"), f_number: Some((35, 10)), exposure_time: Some((1, 80)), iso: Some(12800), focal_length: Some((15, 1)), focal_length_35mm: None },
-    Expected { file: "exiftool/DNG.dng", make: Some("Canon"), model: Some("Canon EOS 350D DIGITAL"), f_number: Some((8, 1)), exposure_time: Some((1, 15)), iso: Some(400), focal_length: Some((55, 1)), focal_length_35mm: None },
-    Expected { file: "exiftool/FujiFilm.raf", make: Some("FUJIFILM"), model: Some("FinePix S5Pro"), f_number: Some((800, 100)), exposure_time: Some((10, 2500)), iso: Some(100), focal_length: Some((7000, 100)), focal_length_35mm: Some(105) },
-    Expected { file: "exiftool/Minolta.mrw", make: Some("Konica Minolta Camera, Inc."), model: Some("DiMAGE A2"), f_number: Some((28, 10)), exposure_time: Some((1, 5)), iso: Some(64), focal_length: Some((1844, 256)), focal_length_35mm: Some(28) },
-    Expected { file: "exiftool/Nikon.nef", make: Some("NIKON CORPORATION"), model: Some("NIKON D70"), f_number: Some((35, 10)), exposure_time: Some((5, 100)), iso: Some(200), focal_length: Some((18, 1)), focal_length_35mm: None },
+    Expected {
+        file: "exiftool/CanonRaw.cr2",
+        make: Some("Canon"),
+        model: Some("Canon EOS 350D DIGITAL"),
+        f_number: Some((80, 10)),
+        exposure_time: Some((1, 15)),
+        iso: Some(400),
+        focal_length: Some((55, 1)),
+        focal_length_35mm: None,
+    },
+    Expected {
+        file: "exiftool/CanonRaw.cr3",
+        make: Some("Canon"),
+        model: Some("Canon EOS M50"),
+        f_number: Some((35, 10)),
+        exposure_time: Some((1, 80)),
+        iso: Some(12800),
+        focal_length: Some((15, 1)),
+        focal_length_35mm: None,
+    },
+    Expected {
+        file: "exiftool/DNG.dng",
+        make: Some("Canon"),
+        model: Some("Canon EOS 350D DIGITAL"),
+        f_number: Some((8, 1)),
+        exposure_time: Some((1, 15)),
+        iso: Some(400),
+        focal_length: Some((55, 1)),
+        focal_length_35mm: None,
+    },
+    Expected {
+        file: "exiftool/FujiFilm.raf",
+        make: Some("FUJIFILM"),
+        model: Some("FinePix S5Pro"),
+        f_number: Some((800, 100)),
+        exposure_time: Some((10, 2500)),
+        iso: Some(100),
+        focal_length: Some((7000, 100)),
+        focal_length_35mm: Some(105),
+    },
+    Expected {
+        file: "exiftool/Minolta.mrw",
+        make: Some("Konica Minolta Camera, Inc."),
+        model: Some("DiMAGE A2"),
+        f_number: Some((28, 10)),
+        exposure_time: Some((1, 5)),
+        iso: Some(64),
+        focal_length: Some((1844, 256)),
+        focal_length_35mm: Some(28),
+    },
+    Expected {
+        file: "exiftool/Nikon.nef",
+        make: Some("NIKON CORPORATION"),
+        model: Some("NIKON D70"),
+        f_number: Some((35, 10)),
+        exposure_time: Some((5, 100)),
+        iso: Some(200),
+        focal_length: Some((18, 1)),
+        focal_length_35mm: None,
+    },
     // ISO 80 is Panasonic's own IFD0 tag 0x0017 (exiftool `[IFD0] ISO`), read by rawler.
-    Expected { file: "exiftool/Panasonic.rw2", make: Some("Panasonic"), model: Some("DMC-LX3"), f_number: Some((40, 10)), exposure_time: Some((10, 2500)), iso: Some(80), focal_length: Some((51, 10)), focal_length_35mm: Some(24) },
+    Expected {
+        file: "exiftool/Panasonic.rw2",
+        make: Some("Panasonic"),
+        model: Some("DMC-LX3"),
+        f_number: Some((40, 10)),
+        exposure_time: Some((10, 2500)),
+        iso: Some(80),
+        focal_length: Some((51, 10)),
+        focal_length_35mm: Some(24),
+    },
     // ISO 100 is in PhaseOne's maker data (exiftool `[PhaseOne] ISO`), read by rawler.
-    Expected { file: "exiftool/PhaseOne.iiq", make: Some("Leaf"), model: Some("Credo 40"), f_number: Some((560, 100)), exposure_time: Some((800, 1_000_000)), iso: Some(100), focal_length: Some((800, 10)), focal_length_35mm: None },
-    Expected { file: "exiftool/SigmaDP2.x3f", make: Some("SIGMA"), model: Some("SIGMA DP2"), f_number: Some((28, 10)), exposure_time: Some((1, 10)), iso: Some(100), focal_length: Some((242, 10)), focal_length_35mm: Some(41) },
-    Expected { file: "exiv2/IMG_1361.dng", make: Some("Apple"), model: Some("iPhone 12 Pro"), f_number: Some((8, 5)), exposure_time: Some((1, 5556)), iso: Some(32), focal_length: Some((21, 5)), focal_length_35mm: Some(26) },
+    Expected {
+        file: "exiftool/PhaseOne.iiq",
+        make: Some("Leaf"),
+        model: Some("Credo 40"),
+        f_number: Some((560, 100)),
+        exposure_time: Some((800, 1_000_000)),
+        iso: Some(100),
+        focal_length: Some((800, 10)),
+        focal_length_35mm: None,
+    },
+    Expected {
+        file: "exiftool/SigmaDP2.x3f",
+        make: Some("SIGMA"),
+        model: Some("SIGMA DP2"),
+        f_number: Some((28, 10)),
+        exposure_time: Some((1, 10)),
+        iso: Some(100),
+        focal_length: Some((242, 10)),
+        focal_length_35mm: Some(41),
+    },
+    Expected {
+        file: "exiv2/IMG_1361.dng",
+        make: Some("Apple"),
+        model: Some("iPhone 12 Pro"),
+        f_number: Some((8, 5)),
+        exposure_time: Some((1, 5556)),
+        iso: Some(32),
+        focal_length: Some((21, 5)),
+        focal_length_35mm: Some(26),
+    },
     // Kodak stores exposure in its own IFD0 tags (exiftool `[IFD0] ExposureTime = 0.00435
     // (435/100000)`), no ISO at all.
-    Expected { file: "rawpy/RAW_KODAK_DC50.KDC", make: Some("Eastman Kodak Company"), model: Some("Kodak Digital Science DC50 Zoom Camera"), f_number: Some((62, 10)), exposure_time: Some((435, 100_000)), iso: None, focal_length: Some((37, 1)), focal_length_35mm: None },
+    Expected {
+        file: "rawpy/RAW_KODAK_DC50.KDC",
+        make: Some("Eastman Kodak Company"),
+        model: Some("Kodak Digital Science DC50 Zoom Camera"),
+        f_number: Some((62, 10)),
+        exposure_time: Some((435, 100_000)),
+        iso: None,
+        focal_length: Some((37, 1)),
+        focal_length_35mm: None,
+    },
 ];
 
 fn r(p: Option<(i64, i64)>) -> Option<Rational> {
@@ -58,10 +157,19 @@ fn exposure_metadata_matches_exiftool_for_every_raw() {
         assert_eq!(md.exposure_time, r(e.exposure_time), "{}: exposure_time", e.file);
         assert_eq!(md.iso, e.iso, "{}: iso", e.file);
         assert_eq!(md.focal_length_mm, r(e.focal_length), "{}: focal_length", e.file);
-        assert_eq!(md.focal_length_35mm, e.focal_length_35mm, "{}: focal_length_35mm", e.file);
+        assert_eq!(
+            md.focal_length_35mm, e.focal_length_35mm,
+            "{}: focal_length_35mm",
+            e.file
+        );
         // A missing exposure value is reported, never defaulted.
         if e.iso.is_none() {
-            assert!(md.warnings.iter().any(|w| w.starts_with("iso missing")), "{}: {:?}", e.file, md.warnings);
+            assert!(
+                md.warnings.iter().any(|w| w.starts_with("iso missing")),
+                "{}: {:?}",
+                e.file,
+                md.warnings
+            );
         }
         // None of these stubs holds decodable pixels except the Kodak frame.
         let has_pixels = e.file.ends_with(".KDC");
@@ -112,7 +220,10 @@ fn more_exif_fields_match_exiftool() {
     assert_eq!(cr3.sensitivity_type, Some(2));
     // iPhone: LensModel, DateTimeOriginal + OffsetTimeOriginal -05:00, Orientation 6.
     let iphone = read_exif_exposure(&data.join("raw/exiv2/IMG_1361.dng")).unwrap();
-    assert_eq!(iphone.lens.as_deref(), Some("Apple iPhone 12 Pro back triple camera 4.2mm f/1.6"));
+    assert_eq!(
+        iphone.lens.as_deref(),
+        Some("Apple iPhone 12 Pro back triple camera 4.2mm f/1.6")
+    );
     assert_eq!(iphone.capture_time.as_deref(), Some("2020:12:29 14:24:45-05:00"));
     assert_eq!(iphone.orientation, Some(6));
 }
@@ -124,9 +235,17 @@ fn formats_without_readable_exposure_say_so() {
     };
     // CRW (CIFF heap) and SD10 X3F keep exposure in formats neither rawler nor kamadak-exif
     // reads; exiftool finds it in Canon/Sigma maker data. luxcheck must report it missing.
-    for file in ["raw/exiftool/CanonRaw.crw", "raw/exiftool/Sigma.x3f", "raw/exiftool/OpenEXR.exr", "raw/exiftool/Radiance.hdr"] {
+    for file in [
+        "raw/exiftool/CanonRaw.crw",
+        "raw/exiftool/Sigma.x3f",
+        "raw/exiftool/OpenEXR.exr",
+        "raw/exiftool/Radiance.hdr",
+    ] {
         let md = read_metadata(&data.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
-        assert!(md.f_number.is_none() && md.exposure_time.is_none() && md.iso.is_none(), "{file}");
+        assert!(
+            md.f_number.is_none() && md.exposure_time.is_none() && md.iso.is_none(),
+            "{file}"
+        );
         assert!(!md.warnings.is_empty(), "{file}: no warning");
     }
     // The X3F metadata call panics inside rawler ("not yet implemented"): contained, reported.
@@ -145,11 +264,41 @@ fn bracket_jpegs_match_exiftool() {
     type Case = (&'static str, (i64, i64), (i64, i64), u32, &'static str);
     // (file, exposure time, f-number, ISO, model)
     let cases: &[Case] = &[
-        ("frobisher/frobisher_001/IMG_2600.jpg", (1, 8), (8, 1), 100, "EOS 5D Mark II"),
-        ("frobisher/frobisher_001/IMG_2601.jpg", (1, 1), (8, 1), 100, "EOS 5D Mark II"),
-        ("frobisher/frobisher_001/IMG_2602.jpg", (8, 1), (8, 1), 100, "EOS 5D Mark II"),
-        ("radiantlab/example/JPEG/IMG_6955.JPG", (13, 1), (56, 10), 100, "Canon EOS 5D Mark II"),
-        ("radiantlab/example/JPEG/IMG_6960.JPG", (4, 10), (56, 10), 100, "Canon EOS 5D Mark II"),
+        (
+            "frobisher/frobisher_001/IMG_2600.jpg",
+            (1, 8),
+            (8, 1),
+            100,
+            "EOS 5D Mark II",
+        ),
+        (
+            "frobisher/frobisher_001/IMG_2601.jpg",
+            (1, 1),
+            (8, 1),
+            100,
+            "EOS 5D Mark II",
+        ),
+        (
+            "frobisher/frobisher_001/IMG_2602.jpg",
+            (8, 1),
+            (8, 1),
+            100,
+            "EOS 5D Mark II",
+        ),
+        (
+            "radiantlab/example/JPEG/IMG_6955.JPG",
+            (13, 1),
+            (56, 10),
+            100,
+            "Canon EOS 5D Mark II",
+        ),
+        (
+            "radiantlab/example/JPEG/IMG_6960.JPG",
+            (4, 10),
+            (56, 10),
+            100,
+            "Canon EOS 5D Mark II",
+        ),
     ];
     for (file, t, n, iso, model) in cases {
         let path = brackets.join(file);
@@ -175,8 +324,21 @@ fn inspect_reports_every_shared_raw_file() {
         return;
     };
     let keys = [
-        "file", "format", "make", "model", "lens", "f_number", "exposure_time", "iso", "focal_length_mm",
-        "width", "height", "black_level", "white_level", "cfa_pattern", "warnings",
+        "file",
+        "format",
+        "make",
+        "model",
+        "lens",
+        "f_number",
+        "exposure_time",
+        "iso",
+        "focal_length_mm",
+        "width",
+        "height",
+        "black_level",
+        "white_level",
+        "cfa_pattern",
+        "warnings",
     ];
     let mut count = 0;
     for dir in ["exiftool", "exiv2", "rawpy"] {

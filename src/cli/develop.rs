@@ -83,7 +83,11 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     }
     let md = &frame.metadata;
     let saturated = frame.saturated.iter().filter(|&&s| s).count();
-    let maximum = frame.image.pixels.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v as f64));
+    let maximum = frame
+        .image
+        .pixels
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, &v| m.max(v as f64));
     let report = Report {
         file: args.raw.display().to_string(),
         output: args.output.display().to_string(),

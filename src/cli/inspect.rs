@@ -84,7 +84,11 @@ fn human(md: &RawMetadata) -> String {
     let mut lines = vec![
         format!("file            {}", md.file.display()),
         format!("format          {}", md.format),
-        format!("camera          {} {}", or_dash(md.make.clone()), or_dash(md.model.clone())),
+        format!(
+            "camera          {} {}",
+            or_dash(md.make.clone()),
+            or_dash(md.model.clone())
+        ),
         format!("lens            {}", or_dash(md.lens.clone())),
         format!(
             "f-number        {}",
@@ -107,12 +111,19 @@ fn human(md: &RawMetadata) -> String {
         format!("black level     {}", or_dash(md.black_level.map(|b| format!("{b:?}")))),
         format!(
             "white level     {}",
-            or_dash(md.white_level.map(|w| format!(
-                "{w} ({})",
-                md.white_level_source.as_deref().unwrap_or("unknown source")
-            )))
+            or_dash(
+                md.white_level
+                    .map(|w| format!("{w} ({})", md.white_level_source.as_deref().unwrap_or("unknown source")))
+            )
         ),
-        format!("pixels          {}", if md.pixels_decodable { "decodable" } else { "not decodable" }),
+        format!(
+            "pixels          {}",
+            if md.pixels_decodable {
+                "decodable"
+            } else {
+                "not decodable"
+            }
+        ),
     ];
     for w in &md.warnings {
         lines.push(format!("warning: {w}"));

@@ -66,7 +66,11 @@ struct Report {
 
 fn numbers<T: std::str::FromStr>(text: &str, what: &str) -> anyhow::Result<Vec<T>> {
     text.split(',')
-        .map(|v| v.trim().parse::<T>().map_err(|_| anyhow::anyhow!("--{what}: `{v}` is not a number")))
+        .map(|v| {
+            v.trim()
+                .parse::<T>()
+                .map_err(|_| anyhow::anyhow!("--{what}: `{v}` is not a number"))
+        })
         .collect()
 }
 
@@ -91,17 +95,24 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
             bytes.len()
         );
     }
-    let data = bytes.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect();
+    let data = bytes
+        .chunks_exact(2)
+        .map(|b| u16::from_le_bytes([b[0], b[1]]))
+        .collect();
     let mut frame = DngFrame::linear_srgb_camera(args.width, args.height, cfa, data, 0, args.white);
     frame.black_level = black_level;
     if let Some(n) = &args.neutral {
         let n: Vec<f64> = numbers(n, "neutral")?;
-        let [r, g, b] = n.as_slice() else { bail!("--neutral: give r,g,b") };
+        let [r, g, b] = n.as_slice() else {
+            bail!("--neutral: give r,g,b")
+        };
         frame.as_shot_neutral = [*r, *g, *b];
     }
     if let Some(a) = &args.active_area {
         let a: Vec<u32> = numbers(a, "active-area")?;
-        let [t, l, b, r] = a.as_slice() else { bail!("--active-area: give top,left,bottom,right") };
+        let [t, l, b, r] = a.as_slice() else {
+            bail!("--active-area: give top,left,bottom,right")
+        };
         frame.active_area = Some([*t, *l, *b, *r]);
     }
     frame.exposure.f_number = args.f_number;

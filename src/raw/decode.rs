@@ -110,7 +110,10 @@ mod tests {
         match r {
             Err(e @ RawError::DecoderPanic { .. }) => {
                 let text = e.to_string();
-                assert!(text.contains("bad.nef") && text.contains("Can't refill bitpump"), "{text}");
+                assert!(
+                    text.contains("bad.nef") && text.contains("Can't refill bitpump"),
+                    "{text}"
+                );
             }
             other => panic!("expected DecoderPanic, got {other:?}"),
         }

@@ -47,7 +47,6 @@ impl CfaFrame<'_> {
     fn site(row: usize, col: usize) -> usize {
         (row % 2) * 2 + col % 2
     }
-
 }
 
 /// `(v − black)/(white − black)` of every possible u16 sample at each of the four sites,
@@ -103,8 +102,12 @@ pub fn superpixel(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32
             let (r0, r1) = (frame.top + 2 * qr, frame.top + 2 * qr + 1);
             let row0 = &frame.data[r0 * frame.stride + frame.left..r0 * frame.stride + frame.left + 2 * w];
             let row1 = &frame.data[r1 * frame.stride + frame.left..r1 * frame.stride + frame.left + 2 * w];
-            let out = out_row.as_slice_mut().expect("rows of a standard-layout array are contiguous");
-            let sat_out = sat_row.as_slice_mut().expect("rows of a standard-layout array are contiguous");
+            let out = out_row
+                .as_slice_mut()
+                .expect("rows of a standard-layout array are contiguous");
+            let sat_out = sat_row
+                .as_slice_mut()
+                .expect("rows of a standard-layout array are contiguous");
             for qc in 0..w {
                 let v = [row0[2 * qc], row0[2 * qc + 1], row1[2 * qc], row1[2 * qc + 1]];
                 let mut cam = [0.0f64; 3];

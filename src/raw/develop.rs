@@ -114,7 +114,10 @@ pub fn develop(path: &Path, opts: &DevelopOptions) -> Result<DevelopedFrame, Raw
         return Err(no_pixels(reason));
     };
     if raw.cpp != 1 {
-        return Err(no_pixels(format!("{} samples per pixel: only CFA raws can be developed", raw.cpp)));
+        return Err(no_pixels(format!(
+            "{} samples per pixel: only CFA raws can be developed",
+            raw.cpp
+        )));
     }
     let sites = bayer_sites(&raw).ok_or_else(|| RawError::UnsupportedFormat {
         path: path.to_path_buf(),
@@ -128,10 +131,17 @@ pub fn develop(path: &Path, opts: &DevelopOptions) -> Result<DevelopedFrame, Raw
         field: field.to_string(),
         message: message.to_string(),
     };
-    let black = metadata.black_level.ok_or_else(|| field("black_level", "no per-site black level"))?;
-    let white = metadata.white_level.ok_or_else(|| field("white_level", "no white level"))? as f64;
+    let black = metadata
+        .black_level
+        .ok_or_else(|| field("black_level", "no per-site black level"))?;
+    let white = metadata
+        .white_level
+        .ok_or_else(|| field("white_level", "no white level"))? as f64;
     if black.iter().any(|&b| b >= white) {
-        return Err(field("black_level", &format!("black level {black:?} is not below the white level {white}")));
+        return Err(field(
+            "black_level",
+            &format!("black level {black:?} is not below the white level {white}"),
+        ));
     }
     let data: &[u16] = match &raw.data {
         rawler::RawImageData::Integer(v) => v,
@@ -150,13 +160,19 @@ pub fn develop(path: &Path, opts: &DevelopOptions) -> Result<DevelopedFrame, Raw
             if metadata.colour_matrix_illuminant.as_deref() != Some("D65") {
                 warnings.push(format!(
                     "colour matrix is calibrated for {}, used as if for D65",
-                    metadata.colour_matrix_illuminant.as_deref().unwrap_or("an unknown illuminant")
+                    metadata
+                        .colour_matrix_illuminant
+                        .as_deref()
+                        .unwrap_or("an unknown illuminant")
                 ));
             }
             camera_to_working_matrix(&cm, opts.colourspace)
         }
         None => {
-            warnings.push(format!("no colour matrix: camera RGB is taken as {} unchanged", opts.colourspace));
+            warnings.push(format!(
+                "no colour matrix: camera RGB is taken as {} unchanged",
+                opts.colourspace
+            ));
             IDENTITY
         }
     };
@@ -251,7 +267,15 @@ fn record_attributes(image: &mut Image, md: &RawMetadata, opts: &DevelopOptions,
     put("white_balance_applied", opts.apply_white_balance.to_string());
     put(
         "camera_to_output_matrix",
-        matrix.iter().flatten().map(|v| v.to_string()).collect::<Vec<_>>().join(" "),
+        matrix
+            .iter()
+            .flatten()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(" "),
     );
-    put("normalisation", "(v - black)/(white - black): 1.0 = white level".to_string());
+    put(
+        "normalisation",
+        "(v - black)/(white - black): 1.0 = white level".to_string(),
+    );
 }

@@ -151,7 +151,10 @@ impl DngFrame {
             message,
         };
         if self.width == 0 || self.height == 0 {
-            return Err(bad("width/height", format!("must be > 0, got {}×{}", self.width, self.height)));
+            return Err(bad(
+                "width/height",
+                format!("must be > 0, got {}×{}", self.width, self.height),
+            ));
         }
         let expected = self.width as u64 * self.height as u64;
         if self.data.len() as u64 != expected {
@@ -186,7 +189,10 @@ impl DngFrame {
             return Err(bad("color_matrix1", "must be finite".into()));
         }
         if self.as_shot_neutral.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(bad("as_shot_neutral", format!("must be finite and > 0, got {:?}", self.as_shot_neutral)));
+            return Err(bad(
+                "as_shot_neutral",
+                format!("must be finite and > 0, got {:?}", self.as_shot_neutral),
+            ));
         }
         Ok(())
     }
@@ -285,7 +291,18 @@ fn exif_rational(path: &Path, field: &str, r: Rational) -> Result<(u32, u32), Ra
 
 /// The most precise `num/den` with `den` a power of ten (≤ 10⁹) whose numerator fits i32.
 fn signed_rational(v: f64) -> (i32, i32) {
-    for den in [1_000_000_000i64, 100_000_000, 10_000_000, 1_000_000, 100_000, 10_000, 1000, 100, 10, 1] {
+    for den in [
+        1_000_000_000i64,
+        100_000_000,
+        10_000_000,
+        1_000_000,
+        100_000,
+        10_000,
+        1000,
+        100,
+        10,
+        1,
+    ] {
         let num = (v * den as f64).round();
         if num.abs() <= i32::MAX as f64 {
             return (num as i32, den as i32);
@@ -296,7 +313,18 @@ fn signed_rational(v: f64) -> (i32, i32) {
 
 /// The most precise `num/den` with `den` a power of ten (≤ 10⁹) whose numerator fits u32.
 fn unsigned_rational(v: f64) -> (u32, u32) {
-    for den in [1_000_000_000u64, 100_000_000, 10_000_000, 1_000_000, 100_000, 10_000, 1000, 100, 10, 1] {
+    for den in [
+        1_000_000_000u64,
+        100_000_000,
+        10_000_000,
+        1_000_000,
+        100_000,
+        10_000,
+        1000,
+        100,
+        10,
+        1,
+    ] {
         let num = (v * den as f64).round();
         if num <= u32::MAX as f64 {
             return (num as u32, den as u32);
@@ -334,10 +362,16 @@ fn exif_entries(path: &Path, e: &ExifExposure) -> Result<Vec<(u16, Field)>, RawE
         x.push((37386, Field::Rational(vec![exif_rational(path, "focal_length_mm", r)?])));
     }
     if let Some(r) = e.focal_plane_x_resolution {
-        x.push((41486, Field::Rational(vec![exif_rational(path, "focal_plane_x_resolution", r)?])));
+        x.push((
+            41486,
+            Field::Rational(vec![exif_rational(path, "focal_plane_x_resolution", r)?]),
+        ));
     }
     if let Some(r) = e.focal_plane_y_resolution {
-        x.push((41487, Field::Rational(vec![exif_rational(path, "focal_plane_y_resolution", r)?])));
+        x.push((
+            41487,
+            Field::Rational(vec![exif_rational(path, "focal_plane_y_resolution", r)?]),
+        ));
     }
     if let Some(u) = e.focal_plane_resolution_unit {
         x.push((41488, Field::Short(vec![u])));
@@ -395,7 +429,14 @@ pub fn write_dng(path: &Path, frame: &DngFrame) -> Result<(), RawError> {
             (50717, Field::Short(vec![frame.white_level])),
             (
                 50721,
-                Field::SRational(frame.color_matrix1.iter().flatten().map(|&v| signed_rational(v)).collect()),
+                Field::SRational(
+                    frame
+                        .color_matrix1
+                        .iter()
+                        .flatten()
+                        .map(|&v| signed_rational(v))
+                        .collect(),
+                ),
             ),
             (
                 50728,
@@ -457,11 +498,19 @@ mod tests {
 
     #[test]
     fn rationals_for_matrices_are_close() {
-        for v in [3.240_969_941_904_523, -1.537_383_177_570_094, 0.055_630_079_696_994, -0.5] {
+        for v in [
+            3.240_969_941_904_523,
+            -1.537_383_177_570_094,
+            0.055_630_079_696_994,
+            -0.5,
+        ] {
             let (n, d) = signed_rational(v);
             // Half a unit of the chosen denominator, and that denominator as fine as fits i32.
             assert!((n as f64 / d as f64 - v).abs() <= 0.5 / d as f64 + 1e-17, "{v}");
-            assert!(d as f64 * v.abs() * 10.0 > i32::MAX as f64 || d == 1_000_000_000, "{v}: {d}");
+            assert!(
+                d as f64 * v.abs() * 10.0 > i32::MAX as f64 || d == 1_000_000_000,
+                "{v}: {d}"
+            );
         }
         let (n, d) = unsigned_rational(0.4567);
         assert_eq!((n, d), (456_700_000, 1_000_000_000));

@@ -71,15 +71,27 @@ impl std::str::FromStr for Rational {
         if let Some((n, d)) = s.split_once('/') {
             let num: i64 = n.trim().parse().map_err(|_| bad())?;
             let den: i64 = d.trim().parse().map_err(|_| bad())?;
-            return if den == 0 { Err(format!("`{s}` has a zero denominator")) } else { Ok(Self::new(num, den)) };
+            return if den == 0 {
+                Err(format!("`{s}` has a zero denominator"))
+            } else {
+                Ok(Self::new(num, den))
+            };
         }
         let (int, frac) = s.split_once('.').unwrap_or((s, ""));
         if frac.len() > 9 || !frac.chars().all(|c| c.is_ascii_digit()) {
             return Err(bad());
         }
         let den = 10i64.pow(frac.len() as u32);
-        let whole: i64 = if int.is_empty() { 0 } else { int.parse().map_err(|_| bad())? };
-        let part: i64 = if frac.is_empty() { 0 } else { frac.parse().map_err(|_| bad())? };
+        let whole: i64 = if int.is_empty() {
+            0
+        } else {
+            int.parse().map_err(|_| bad())?
+        };
+        let part: i64 = if frac.is_empty() {
+            0
+        } else {
+            frac.parse().map_err(|_| bad())?
+        };
         let sign = if int.starts_with('-') { -1 } else { 1 };
         Ok(Self::new(whole * den + sign * part, den))
     }
@@ -247,10 +259,25 @@ fn merge(first: ExifExposure, second: ExifExposure) -> ExifExposure {
         ($($f:ident),*) => { ExifExposure { $( $f: first.$f.or(second.$f), )* warnings: first.warnings } };
     }
     pick!(
-        f_number, exposure_time, iso, sensitivity_type, standard_output_sensitivity, recommended_exposure_index,
-        iso_speed, iso_speed_latitude_yyy, iso_speed_latitude_zzz, focal_length_mm, focal_length_35mm,
-        focal_plane_x_resolution, focal_plane_y_resolution, focal_plane_resolution_unit, make, model, lens,
-        capture_time, orientation
+        f_number,
+        exposure_time,
+        iso,
+        sensitivity_type,
+        standard_output_sensitivity,
+        recommended_exposure_index,
+        iso_speed,
+        iso_speed_latitude_yyy,
+        iso_speed_latitude_zzz,
+        focal_length_mm,
+        focal_length_35mm,
+        focal_plane_x_resolution,
+        focal_plane_y_resolution,
+        focal_plane_resolution_unit,
+        make,
+        model,
+        lens,
+        capture_time,
+        orientation
     )
 }
 
@@ -264,8 +291,7 @@ fn parse_exif(path: &Path, bytes: &[u8]) -> Result<exif::Exif, RawError> {
     let mut reader = exif::Reader::new();
     reader.continue_on_error(true);
     let partial = |r: Result<exif::Exif, exif::Error>| r.or_else(|e| e.distill_partial_result(|_| {}));
-    let tiff_variant = bytes.len() >= 8
-        && matches!(&bytes[0..4], b"IIU\0" | b"IIRO" | b"IIRS" | b"MMOR");
+    let tiff_variant = bytes.len() >= 8 && matches!(&bytes[0..4], b"IIU\0" | b"IIRO" | b"IIRS" | b"MMOR");
     if tiff_variant {
         let mut bytes = bytes.to_vec();
         if bytes[0] == b'I' {
@@ -330,7 +356,11 @@ fn exposure_from_exif(exif: &exif::Exif) -> ExifExposure {
     let ascii = |tag: Tag| -> Option<String> {
         match &field(tag)?.value {
             Value::Ascii(v) => {
-                let s = String::from_utf8_lossy(v.first()?).trim().trim_end_matches('\0').trim().to_string();
+                let s = String::from_utf8_lossy(v.first()?)
+                    .trim()
+                    .trim_end_matches('\0')
+                    .trim()
+                    .to_string();
                 (!s.is_empty()).then_some(s)
             }
             _ => None,

@@ -86,7 +86,9 @@ pub fn camera_to_working_matrix(xyz_to_camera: &Matrix3, working: Colourspace) -
         }
     }
     let m = invert_3x3(rgb_to_cam);
-    let off_identity = (0..9).map(|k| (m[k / 3][k % 3] - IDENTITY[k / 3][k % 3]).abs()).fold(0.0, f64::max);
+    let off_identity = (0..9)
+        .map(|k| (m[k / 3][k % 3] - IDENTITY[k / 3][k % 3]).abs())
+        .fold(0.0, f64::max);
     if off_identity < IDENTITY_SNAP {
         IDENTITY
     } else {
@@ -131,7 +133,11 @@ mod tests {
     #[test]
     fn camera_white_maps_to_working_white() {
         // Any colour matrix: white-balanced camera (1, 1, 1) → working (1, 1, 1).
-        let cm = [[0.6722, -0.0635, -0.0963], [-0.4287, 1.2460, 0.2028], [-0.0908, 0.2162, 0.5668]];
+        let cm = [
+            [0.6722, -0.0635, -0.0963],
+            [-0.4287, 1.2460, 0.2028],
+            [-0.0908, 0.2162, 0.5668],
+        ];
         for cs in [Colourspace::Srgb, Colourspace::AcesCg, Colourspace::Bt2020] {
             let m = camera_to_working_matrix(&cm, cs);
             let w = matvec(&m, [1.0, 1.0, 1.0]);

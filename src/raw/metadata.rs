@@ -194,7 +194,8 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
     let source = map_file(path)?;
     let bytes = source.buf();
     let content = sniff(bytes);
-    if let (Some(kind @ ("JPEG" | "PNG" | "OpenEXR" | "Radiance HDR")), Some(ext)) = (content, has_raw_extension(path)) {
+    if let (Some(kind @ ("JPEG" | "PNG" | "OpenEXR" | "Radiance HDR")), Some(ext)) = (content, has_raw_extension(path))
+    {
         return Err(RawError::UnsupportedFormat {
             path: path.to_path_buf(),
             reason: format!("the name says a .{ext} raw file but the content is a {kind} image; rename it if it is an LDR/HDR frame"),
@@ -204,12 +205,13 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
         Ok(raw) => Ok(load_raw(path, &source, &raw)),
         // A TIFF-like file that rawler cannot open but whose name says raw is a damaged raw,
         // not a TIFF image.
-        Err(RawError::UnsupportedFormat { reason, .. }) if has_raw_extension(path).is_some() => {
-            Err(RawError::Decode {
-                path: path.to_path_buf(),
-                message: format!("not a readable {} raw file: {reason}", has_raw_extension(path).unwrap_or_default()),
-            })
-        }
+        Err(RawError::UnsupportedFormat { reason, .. }) if has_raw_extension(path).is_some() => Err(RawError::Decode {
+            path: path.to_path_buf(),
+            message: format!(
+                "not a readable {} raw file: {reason}",
+                has_raw_extension(path).unwrap_or_default()
+            ),
+        }),
         Err(RawError::UnsupportedFormat { .. }) if content.is_some() => {
             Ok((load_image_file(path, bytes, content.unwrap_or_default()), None))
         }
@@ -253,7 +255,8 @@ fn load_image_file(path: &Path, bytes: &[u8], kind: &str) -> RawMetadata {
         md.width = Some(w);
         md.height = Some(h);
     }
-    md.warnings.push(format!("{kind} is not a raw format: no CFA, black or white level"));
+    md.warnings
+        .push(format!("{kind} is not a raw format: no CFA, black or white level"));
     md
 }
 
@@ -268,9 +271,24 @@ fn apply_exif(md: &mut RawMetadata, exif: &ExifExposure, all: bool) {
         ($($f:ident),*) => { $( if md.$f.is_none() { md.$f = exif.$f.clone(); } )* };
     }
     fill!(
-        make, model, lens, f_number, exposure_time, iso, sensitivity_type, recommended_exposure_index,
-        iso_speed, iso_speed_latitude_yyy, iso_speed_latitude_zzz, focal_length_mm, focal_length_35mm,
-        focal_plane_x_resolution, focal_plane_y_resolution, focal_plane_resolution_unit, capture_time, orientation
+        make,
+        model,
+        lens,
+        f_number,
+        exposure_time,
+        iso,
+        sensitivity_type,
+        recommended_exposure_index,
+        iso_speed,
+        iso_speed_latitude_yyy,
+        iso_speed_latitude_zzz,
+        focal_length_mm,
+        focal_length_35mm,
+        focal_plane_x_resolution,
+        focal_plane_y_resolution,
+        focal_plane_resolution_unit,
+        capture_time,
+        orientation
     );
     if all {
         md.warnings.extend(exif.warnings.iter().cloned());
@@ -297,7 +315,10 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
             md.focal_length_mm = e.focal_length.as_ref().and_then(rational);
             md.capture_time = e.date_time_original.clone();
             md.orientation = e.orientation;
-            md.lens = e.lens_model.clone().or_else(|| m.lens.as_ref().map(|l| format!("{} {}", l.lens_make, l.lens_model)));
+            md.lens = e
+                .lens_model
+                .clone()
+                .or_else(|| m.lens.as_ref().map(|l| format!("{} {}", l.lens_make, l.lens_model)));
             if !m.make.is_empty() {
                 md.make = Some(m.make.clone());
             }
@@ -305,7 +326,10 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
                 md.model = Some(m.model.clone());
             }
         }
-        Err(e) => md.warnings.push(format!("rawler could not read the metadata: {}", strip_path(&e.to_string(), path))),
+        Err(e) => md.warnings.push(format!(
+            "rawler could not read the metadata: {}",
+            strip_path(&e.to_string(), path)
+        )),
     }
     // 2. kamadak-exif: the file's own strings for make/model, and anything rawler lacked.
     let exif = exif_exposure_from_bytes(path, bytes).ok();
@@ -317,7 +341,9 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
         ] {
             if let (Some(a), Some(b)) = (ours, theirs) {
                 if a.value() != b.value() {
-                    md.warnings.push(format!("{name}: rawler reads {a}, the EXIF tag holds {b}; using rawler's"));
+                    md.warnings.push(format!(
+                        "{name}: rawler reads {a}, the EXIF tag holds {b}; using rawler's"
+                    ));
                 }
             }
         }
@@ -346,7 +372,10 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
             Some(img)
         }
         Err(e) => {
-            md.warnings.push(format!("pixels could not be decoded: {}", strip_path(&e.to_string(), path)));
+            md.warnings.push(format!(
+                "pixels could not be decoded: {}",
+                strip_path(&e.to_string(), path)
+            ));
             None
         }
     };
@@ -426,7 +455,10 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
     md.width = Some(area[2]);
     md.height = Some(area[3]);
     if img.cpp != 1 {
-        md.warnings.push(format!("{} samples per pixel: not a CFA raw (linear raw is not supported)", img.cpp));
+        md.warnings.push(format!(
+            "{} samples per pixel: not a CFA raw (linear raw is not supported)",
+            img.cpp
+        ));
     }
     md.cfa_pattern = match bayer_sites(img) {
         Some(sites) => Some(sites.iter().map(|&s| ['R', 'G', 'B'][s as usize]).collect()),
@@ -437,7 +469,8 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
     };
     md.black_level = black_levels(img);
     if md.black_level.is_none() {
-        md.warnings.push("black level per CFA site could not be determined".into());
+        md.warnings
+            .push("black level per CFA site could not be determined".into());
     }
     md.white_level = img.whitelevel.0.first().copied();
     let (source, guessed) = if md.format == "DNG" {
@@ -464,9 +497,9 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
     if md.wb_multipliers.is_none() {
         md.warnings.push("no white-balance multipliers in the file".into());
     }
-    let matrix = img.color_matrix_find_first([Illuminant::D65, Illuminant::D50, Illuminant::A]).or_else(|| {
-        img.color_matrix.iter().next().map(|(i, m)| (*i, m.clone()))
-    });
+    let matrix = img
+        .color_matrix_find_first([Illuminant::D65, Illuminant::D50, Illuminant::A])
+        .or_else(|| img.color_matrix.iter().next().map(|(i, m)| (*i, m.clone())));
     match matrix {
         Some((ill, m)) if m.len() == 9 => {
             let mut cm = [[0.0; 3]; 3];
@@ -476,8 +509,12 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
             md.colour_matrix = Some(cm);
             md.colour_matrix_illuminant = Some(illuminant_name(ill));
         }
-        Some((_, m)) => md.warnings.push(format!("colour matrix has {} entries (not a 3-colour sensor)", m.len())),
-        None => md.warnings.push("no colour matrix in the file or rawler's camera table".into()),
+        Some((_, m)) => md
+            .warnings
+            .push(format!("colour matrix has {} entries (not a 3-colour sensor)", m.len())),
+        None => md
+            .warnings
+            .push("no colour matrix in the file or rawler's camera table".into()),
     }
 }
 
