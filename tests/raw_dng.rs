@@ -435,3 +435,17 @@ fn a_dng_without_white_level_says_it_is_guessed() {
     assert!(out.warnings.iter().any(|w| w.contains("guessed")));
     assert_eq!(out.image.attributes["white_level_guessed"], "true");
 }
+
+#[test]
+fn iso_above_65535_round_trips_through_the_recommended_exposure_index() {
+    // Exif 2.3: PhotographicSensitivity (SHORT) holds 65535, RecommendedExposureIndex the value.
+    let mut f = random_frame(41, 32, 24, CfaPattern::Rggb, [64; 4], 1000);
+    f.exposure.iso = Some(102_400);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("iso.dng");
+    write_dng(&path, &f).unwrap();
+    let md = read_metadata(&path).unwrap();
+    assert_eq!(md.iso, Some(102_400));
+    assert_eq!(md.recommended_exposure_index, Some(102_400));
+    assert_eq!(md.sensitivity_type, Some(2));
+}

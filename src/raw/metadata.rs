@@ -355,8 +355,11 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
         }
         apply_exif(&mut md, exif, false);
     }
-    if md.iso.is_none() {
-        md.iso = md.recommended_exposure_index.or(md.iso_speed);
+    // Exif 2.3 §4.6.5: PhotographicSensitivity is a SHORT, so ISO above 65535 is stored as
+    // 65535 with the real value in RecommendedExposureIndex or ISOSpeed.
+    let fuller = md.recommended_exposure_index.or(md.iso_speed);
+    if md.iso.is_none() || (md.iso == Some(65535) && fuller.is_some_and(|v| v > 65535)) {
+        md.iso = fuller.or(md.iso);
     }
     md.warnings.extend(missing_exposure_warnings(
         md.f_number.is_some(),
