@@ -88,13 +88,17 @@ pub struct DngFrame {
     pub width: u32,
     /// Image height in pixels.
     pub height: u32,
-    /// Bayer pattern of the top-left 2×2 block.
+    /// Bayer pattern of the top-left 2×2 block of the active area (DNG: CFAPattern is
+    /// relative to ActiveArea).
     pub cfa: CfaPattern,
     /// Raw samples, row-major, `width × height` values.
     pub data: Vec<u16>,
-    /// Black level of each site of the 2×2 pattern in reading order (BlackLevel 50714;
-    /// written with BlackLevelRepeatDim 2×2 only when the four differ).
+    /// Black level of each site of the 2×2 pattern (at the active area's origin) in reading
+    /// order (BlackLevel 50714; written with BlackLevelRepeatDim 2×2 only when the four differ).
     pub black_level: [u16; 4],
+    /// ActiveArea (50829) as DNG orders it: top, left, bottom, right (exclusive), in pixels;
+    /// `None` = the whole image.
+    pub active_area: Option<[u32; 4]>,
     /// White level (WhiteLevel 50717): the sample value at which the sensor saturates.
     pub white_level: u16,
     /// ColorMatrix1 (50721): XYZ → camera RGB for the D65 calibration illuminant (row-major).
@@ -130,6 +134,7 @@ impl DngFrame {
             cfa,
             data,
             black_level: [black_level; 4],
+            active_area: None,
             white_level,
             color_matrix1: invert_3x3(Colourspace::Srgb.normalised_primary_matrix()),
             as_shot_neutral: [1.0, 1.0, 1.0],
@@ -146,7 +151,10 @@ impl DngFrame {
             message,
         };
         if self.width == 0 || self.height == 0 {
-            return Err(bad("width/height", format!("must be > 0, got {}×{}", self.width, self.height)));
+            return Err(bad(
+                "width/height",
+                format!("must be > 0, got {}×{}", self.width, self.height),
+            ));
         }
         let expected = self.width as u64 * self.height as u64;
         if self.data.len() as u64 != expected {
@@ -164,11 +172,27 @@ impl DngFrame {
                 format!("must be below the white level {}, got {b}", self.white_level),
             ));
         }
+        if let Some([top, left, bottom, right]) = self.active_area {
+            if top >= bottom || left >= right || bottom > self.height || right > self.width {
+                return Err(bad(
+                    "active_area",
+                    format!(
+                        "[top, left, bottom, right] = {:?} must be a non-empty rectangle inside {}×{}",
+                        [top, left, bottom, right],
+                        self.width,
+                        self.height
+                    ),
+                ));
+            }
+        }
         if self.color_matrix1.iter().flatten().any(|v| !v.is_finite()) {
             return Err(bad("color_matrix1", "must be finite".into()));
         }
         if self.as_shot_neutral.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(bad("as_shot_neutral", format!("must be finite and > 0, got {:?}", self.as_shot_neutral)));
+            return Err(bad(
+                "as_shot_neutral",
+                format!("must be finite and > 0, got {:?}", self.as_shot_neutral),
+            ));
         }
         Ok(())
     }
@@ -267,7 +291,18 @@ fn exif_rational(path: &Path, field: &str, r: Rational) -> Result<(u32, u32), Ra
 
 /// The most precise `num/den` with `den` a power of ten (≤ 10⁹) whose numerator fits i32.
 fn signed_rational(v: f64) -> (i32, i32) {
-    for den in [1_000_000_000i64, 100_000_000, 10_000_000, 1_000_000, 100_000, 10_000, 1000, 100, 10, 1] {
+    for den in [
+        1_000_000_000i64,
+        100_000_000,
+        10_000_000,
+        1_000_000,
+        100_000,
+        10_000,
+        1000,
+        100,
+        10,
+        1,
+    ] {
         let num = (v * den as f64).round();
         if num.abs() <= i32::MAX as f64 {
             return (num as i32, den as i32);
@@ -278,7 +313,18 @@ fn signed_rational(v: f64) -> (i32, i32) {
 
 /// The most precise `num/den` with `den` a power of ten (≤ 10⁹) whose numerator fits u32.
 fn unsigned_rational(v: f64) -> (u32, u32) {
-    for den in [1_000_000_000u64, 100_000_000, 10_000_000, 1_000_000, 100_000, 10_000, 1000, 100, 10, 1] {
+    for den in [
+        1_000_000_000u64,
+        100_000_000,
+        10_000_000,
+        1_000_000,
+        100_000,
+        10_000,
+        1000,
+        100,
+        10,
+        1,
+    ] {
         let num = (v * den as f64).round();
         if num <= u32::MAX as f64 {
             return (num as u32, den as u32);
@@ -316,10 +362,16 @@ fn exif_entries(path: &Path, e: &ExifExposure) -> Result<Vec<(u16, Field)>, RawE
         x.push((37386, Field::Rational(vec![exif_rational(path, "focal_length_mm", r)?])));
     }
     if let Some(r) = e.focal_plane_x_resolution {
-        x.push((41486, Field::Rational(vec![exif_rational(path, "focal_plane_x_resolution", r)?])));
+        x.push((
+            41486,
+            Field::Rational(vec![exif_rational(path, "focal_plane_x_resolution", r)?]),
+        ));
     }
     if let Some(r) = e.focal_plane_y_resolution {
-        x.push((41487, Field::Rational(vec![exif_rational(path, "focal_plane_y_resolution", r)?])));
+        x.push((
+            41487,
+            Field::Rational(vec![exif_rational(path, "focal_plane_y_resolution", r)?]),
+        ));
     }
     if let Some(u) = e.focal_plane_resolution_unit {
         x.push((41488, Field::Short(vec![u])));
@@ -335,7 +387,8 @@ fn exif_entries(path: &Path, e: &ExifExposure) -> Result<Vec<(u16, Field)>, RawE
 /// Layout (Adobe DNG Specification 1.4.0.0; TIFF 6.0): little-endian header, IFD 0 holding
 /// the raw CFA image (NewSubfileType 0, PhotometricInterpretation 32803, CFARepeatPatternDim
 /// 2×2, CFAPattern, BlackLevel, WhiteLevel, ColorMatrix1 with CalibrationIlluminant1 = D65,
-/// AsShotNeutral, DNGVersion 1.4), an Exif IFD (34665), then one uncompressed 16-bit strip.
+/// AsShotNeutral, DNGVersion 1.4, optional ActiveArea), an Exif IFD (34665), then one
+/// uncompressed 16-bit strip.
 pub fn write_dng(path: &Path, frame: &DngFrame) -> Result<(), RawError> {
     frame.validate(path)?;
     let (w, h) = (frame.width, frame.height);
@@ -376,7 +429,14 @@ pub fn write_dng(path: &Path, frame: &DngFrame) -> Result<(), RawError> {
             (50717, Field::Short(vec![frame.white_level])),
             (
                 50721,
-                Field::SRational(frame.color_matrix1.iter().flatten().map(|&v| signed_rational(v)).collect()),
+                Field::SRational(
+                    frame
+                        .color_matrix1
+                        .iter()
+                        .flatten()
+                        .map(|&v| signed_rational(v))
+                        .collect(),
+                ),
             ),
             (
                 50728,
@@ -385,6 +445,9 @@ pub fn write_dng(path: &Path, frame: &DngFrame) -> Result<(), RawError> {
             (50778, Field::Short(vec![21])), // CalibrationIlluminant1 = D65
         ];
         e.extend(black_entries.iter().cloned());
+        if let Some(area) = frame.active_area {
+            e.push((50829, Field::Long(area.to_vec())));
+        }
         e
     };
     // Sizes do not depend on the offsets, so lay out once with placeholders, then for real.
@@ -435,11 +498,19 @@ mod tests {
 
     #[test]
     fn rationals_for_matrices_are_close() {
-        for v in [3.2409699419045226, -1.5373831775700939, 0.0556300796969936, -0.5] {
+        for v in [
+            3.240_969_941_904_523,
+            -1.537_383_177_570_094,
+            0.055_630_079_696_994,
+            -0.5,
+        ] {
             let (n, d) = signed_rational(v);
             // Half a unit of the chosen denominator, and that denominator as fine as fits i32.
             assert!((n as f64 / d as f64 - v).abs() <= 0.5 / d as f64 + 1e-17, "{v}");
-            assert!(d as f64 * v.abs() * 10.0 > i32::MAX as f64 || d == 1_000_000_000, "{v}: {d}");
+            assert!(
+                d as f64 * v.abs() * 10.0 > i32::MAX as f64 || d == 1_000_000_000,
+                "{v}: {d}"
+            );
         }
         let (n, d) = unsigned_rational(0.4567);
         assert_eq!((n, d), (456_700_000, 1_000_000_000));

@@ -3,7 +3,6 @@
 //! white levels, white balance and colour matrix. Missing values are `None` with a warning.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use rawler::cfa::CFAColor;
 use rawler::imgop::xyz::Illuminant;
@@ -11,9 +10,10 @@ use rawler::rawimage::RawPhotometricInterpretation;
 use rawler::RawImage;
 use serde::Serialize;
 
-use super::decode::{open_raw, OpenRaw};
+use super::decode::{map_file, open_raw, OpenRaw};
 use super::exif::{exif_exposure_from_bytes, missing_exposure_warnings, ExifExposure, Rational};
-use super::{read_file_bytes, RawError};
+use super::RawError;
+use rawler::rawsource::RawSource;
 
 /// Metadata of a raw (or LDR) frame.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -191,26 +191,29 @@ fn has_raw_extension(path: &Path) -> Option<String> {
 
 /// Reads metadata and, when decodable, the raw image (rawler) of `path`.
 pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawError> {
-    let bytes = Arc::new(read_file_bytes(path)?);
-    let content = sniff(&bytes);
-    if let (Some(kind @ ("JPEG" | "PNG" | "OpenEXR" | "Radiance HDR")), Some(ext)) = (content, has_raw_extension(path)) {
+    let source = map_file(path)?;
+    let bytes = source.buf();
+    let content = sniff(bytes);
+    if let (Some(kind @ ("JPEG" | "PNG" | "OpenEXR" | "Radiance HDR")), Some(ext)) = (content, has_raw_extension(path))
+    {
         return Err(RawError::UnsupportedFormat {
             path: path.to_path_buf(),
             reason: format!("the name says a .{ext} raw file but the content is a {kind} image; rename it if it is an LDR/HDR frame"),
         });
     }
-    match open_raw(path, bytes.clone()) {
-        Ok(raw) => Ok(load_raw(path, &bytes, &raw)),
+    match open_raw(path, &source) {
+        Ok(raw) => Ok(load_raw(path, &source, &raw)),
         // A TIFF-like file that rawler cannot open but whose name says raw is a damaged raw,
         // not a TIFF image.
-        Err(RawError::UnsupportedFormat { reason, .. }) if has_raw_extension(path).is_some() => {
-            Err(RawError::Decode {
-                path: path.to_path_buf(),
-                message: format!("not a readable {} raw file: {reason}", has_raw_extension(path).unwrap_or_default()),
-            })
-        }
+        Err(RawError::UnsupportedFormat { reason, .. }) if has_raw_extension(path).is_some() => Err(RawError::Decode {
+            path: path.to_path_buf(),
+            message: format!(
+                "not a readable {} raw file: {reason}",
+                has_raw_extension(path).unwrap_or_default()
+            ),
+        }),
         Err(RawError::UnsupportedFormat { .. }) if content.is_some() => {
-            Ok((load_image_file(path, &bytes, content.unwrap_or_default()), None))
+            Ok((load_image_file(path, bytes, content.unwrap_or_default()), None))
         }
         Err(RawError::UnsupportedFormat { reason, .. }) => Err(RawError::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -224,13 +227,13 @@ pub(crate) fn load(path: &Path) -> Result<(RawMetadata, Option<RawImage>), RawEr
 }
 
 /// Metadata of a non-raw image (JPEG, PNG, TIFF, OpenEXR, Radiance): EXIF if any, its size.
-fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata {
+fn load_image_file(path: &Path, bytes: &[u8], kind: &str) -> RawMetadata {
     let mut md = RawMetadata::empty(path, kind.to_string());
     match kind {
         "JPEG" | "PNG" | "TIFF" => match exif_exposure_from_bytes(path, bytes) {
             Ok(exif) => apply_exif(&mut md, &exif, true),
             Err(e) => {
-                md.warnings.push(format!("{}", strip_path(&e.to_string(), path)));
+                md.warnings.push(strip_path(&e.to_string(), path));
                 md.warnings.extend(missing_exposure_warnings(false, false, false, false, "the file"));
             }
         },
@@ -239,10 +242,10 @@ fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata
         )),
     }
     let dims = match kind {
-        "OpenEXR" => exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes[..]), false)
+        "OpenEXR" => exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
             .ok()
             .and_then(|m| m.headers.first().map(|h| (h.layer_size.width(), h.layer_size.height()))),
-        _ => image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+        _ => image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
             .ok()
             .and_then(|r| r.into_dimensions().ok())
@@ -252,7 +255,8 @@ fn load_image_file(path: &Path, bytes: &Arc<Vec<u8>>, kind: &str) -> RawMetadata
         md.width = Some(w);
         md.height = Some(h);
     }
-    md.warnings.push(format!("{kind} is not a raw format: no CFA, black or white level"));
+    md.warnings
+        .push(format!("{kind} is not a raw format: no CFA, black or white level"));
     md
 }
 
@@ -267,9 +271,24 @@ fn apply_exif(md: &mut RawMetadata, exif: &ExifExposure, all: bool) {
         ($($f:ident),*) => { $( if md.$f.is_none() { md.$f = exif.$f.clone(); } )* };
     }
     fill!(
-        make, model, lens, f_number, exposure_time, iso, sensitivity_type, recommended_exposure_index,
-        iso_speed, iso_speed_latitude_yyy, iso_speed_latitude_zzz, focal_length_mm, focal_length_35mm,
-        focal_plane_x_resolution, focal_plane_y_resolution, focal_plane_resolution_unit, capture_time, orientation
+        make,
+        model,
+        lens,
+        f_number,
+        exposure_time,
+        iso,
+        sensitivity_type,
+        recommended_exposure_index,
+        iso_speed,
+        iso_speed_latitude_yyy,
+        iso_speed_latitude_zzz,
+        focal_length_mm,
+        focal_length_35mm,
+        focal_plane_x_resolution,
+        focal_plane_y_resolution,
+        focal_plane_resolution_unit,
+        capture_time,
+        orientation
     );
     if all {
         md.warnings.extend(exif.warnings.iter().cloned());
@@ -280,10 +299,11 @@ fn rational(r: &rawler::formats::tiff::Rational) -> Option<Rational> {
     (r.d != 0).then(|| Rational::new(r.n as i64, r.d as i64))
 }
 
-fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, Option<RawImage>) {
+fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Option<RawImage>) {
+    let bytes = source.buf();
     let mut md = RawMetadata::empty(path, raw.format());
     // 1. rawler's metadata (EXIF + maker notes).
-    match raw.metadata(path) {
+    match raw.metadata(path, source) {
         Ok(m) => {
             let e = &m.exif;
             md.f_number = e.fnumber.as_ref().and_then(rational);
@@ -295,7 +315,10 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
             md.focal_length_mm = e.focal_length.as_ref().and_then(rational);
             md.capture_time = e.date_time_original.clone();
             md.orientation = e.orientation;
-            md.lens = e.lens_model.clone().or_else(|| m.lens.as_ref().map(|l| format!("{} {}", l.lens_make, l.lens_model)));
+            md.lens = e
+                .lens_model
+                .clone()
+                .or_else(|| m.lens.as_ref().map(|l| format!("{} {}", l.lens_make, l.lens_model)));
             if !m.make.is_empty() {
                 md.make = Some(m.make.clone());
             }
@@ -303,7 +326,10 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
                 md.model = Some(m.model.clone());
             }
         }
-        Err(e) => md.warnings.push(format!("rawler could not read the metadata: {}", strip_path(&e.to_string(), path))),
+        Err(e) => md.warnings.push(format!(
+            "rawler could not read the metadata: {}",
+            strip_path(&e.to_string(), path)
+        )),
     }
     // 2. kamadak-exif: the file's own strings for make/model, and anything rawler lacked.
     let exif = exif_exposure_from_bytes(path, bytes).ok();
@@ -315,7 +341,9 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
         ] {
             if let (Some(a), Some(b)) = (ours, theirs) {
                 if a.value() != b.value() {
-                    md.warnings.push(format!("{name}: rawler reads {a}, the EXIF tag holds {b}; using rawler's"));
+                    md.warnings.push(format!(
+                        "{name}: rawler reads {a}, the EXIF tag holds {b}; using rawler's"
+                    ));
                 }
             }
         }
@@ -327,8 +355,11 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
         }
         apply_exif(&mut md, exif, false);
     }
-    if md.iso.is_none() {
-        md.iso = md.recommended_exposure_index.or(md.iso_speed);
+    // Exif 2.3 §4.6.5: PhotographicSensitivity is a SHORT, so ISO above 65535 is stored as
+    // 65535 with the real value in RecommendedExposureIndex or ISOSpeed.
+    let fuller = md.recommended_exposure_index.or(md.iso_speed);
+    if md.iso.is_none() || (md.iso == Some(65535) && fuller.is_some_and(|v| v > 65535)) {
+        md.iso = fuller.or(md.iso);
     }
     md.warnings.extend(missing_exposure_warnings(
         md.f_number.is_some(),
@@ -338,13 +369,16 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
         "the file's metadata",
     ));
     // 3. The raw image: layout, levels, colour.
-    let image = match raw.image(path, false) {
+    let image = match raw.image(path, source, false) {
         Ok(img) => {
             md.pixels_decodable = true;
             Some(img)
         }
         Err(e) => {
-            md.warnings.push(format!("pixels could not be decoded: {}", strip_path(&e.to_string(), path)));
+            md.warnings.push(format!(
+                "pixels could not be decoded: {}",
+                strip_path(&e.to_string(), path)
+            ));
             None
         }
     };
@@ -353,7 +387,7 @@ fn load_raw(path: &Path, bytes: &Arc<Vec<u8>>, raw: &OpenRaw) -> (RawMetadata, O
     let layout = match &image {
         Some(img) => Some(img),
         None => {
-            dummy = raw.image(path, true).ok();
+            dummy = raw.image(path, source, true).ok();
             dummy.as_ref()
         }
     };
@@ -424,7 +458,10 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
     md.width = Some(area[2]);
     md.height = Some(area[3]);
     if img.cpp != 1 {
-        md.warnings.push(format!("{} samples per pixel: not a CFA raw (linear raw is not supported)", img.cpp));
+        md.warnings.push(format!(
+            "{} samples per pixel: not a CFA raw (linear raw is not supported)",
+            img.cpp
+        ));
     }
     md.cfa_pattern = match bayer_sites(img) {
         Some(sites) => Some(sites.iter().map(|&s| ['R', 'G', 'B'][s as usize]).collect()),
@@ -435,7 +472,8 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
     };
     md.black_level = black_levels(img);
     if md.black_level.is_none() {
-        md.warnings.push("black level per CFA site could not be determined".into());
+        md.warnings
+            .push("black level per CFA site could not be determined".into());
     }
     md.white_level = img.whitelevel.0.first().copied();
     let (source, guessed) = if md.format == "DNG" {
@@ -462,9 +500,9 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
     if md.wb_multipliers.is_none() {
         md.warnings.push("no white-balance multipliers in the file".into());
     }
-    let matrix = img.color_matrix_find_first([Illuminant::D65, Illuminant::D50, Illuminant::A]).or_else(|| {
-        img.color_matrix.iter().next().map(|(i, m)| (*i, m.clone()))
-    });
+    let matrix = img
+        .color_matrix_find_first([Illuminant::D65, Illuminant::D50, Illuminant::A])
+        .or_else(|| img.color_matrix.iter().next().map(|(i, m)| (*i, m.clone())));
     match matrix {
         Some((ill, m)) if m.len() == 9 => {
             let mut cm = [[0.0; 3]; 3];
@@ -474,8 +512,12 @@ fn fill_layout(md: &mut RawMetadata, img: &RawImage, raw: &OpenRaw, path: &Path)
             md.colour_matrix = Some(cm);
             md.colour_matrix_illuminant = Some(illuminant_name(ill));
         }
-        Some((_, m)) => md.warnings.push(format!("colour matrix has {} entries (not a 3-colour sensor)", m.len())),
-        None => md.warnings.push("no colour matrix in the file or rawler's camera table".into()),
+        Some((_, m)) => md
+            .warnings
+            .push(format!("colour matrix has {} entries (not a 3-colour sensor)", m.len())),
+        None => md
+            .warnings
+            .push("no colour matrix in the file or rawler's camera table".into()),
     }
 }
 
