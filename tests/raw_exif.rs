@@ -315,6 +315,12 @@ fn bracket_jpegs_match_exiftool() {
         let md = read_metadata(&path).unwrap();
         assert_eq!(md.format, "JPEG");
         assert_eq!(md.exposure_time, e.exposure_time);
+        let (code, out, err) = common::run_luxcheck(["--json".as_ref(), "inspect".as_ref(), path.as_os_str()]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["exposure_time"], t.0 as f64 / t.1 as f64, "{file}");
+        assert_eq!(v["format"], "JPEG");
+        assert!(v["black_level"].is_null() && v["cfa_pattern"].is_null());
     }
 }
 
