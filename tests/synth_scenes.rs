@@ -219,3 +219,19 @@ fn invalid_scene_parameters_are_named_errors() {
     let err = Scene::Sun { sky_luminance: 1.0, sun: SunDisc { radius_deg: -1.0, ..sun } }.render(16).unwrap_err().to_string();
     assert!(err.contains("sun.radius_deg"), "{err}");
 }
+
+#[test]
+fn scenes_round_trip_through_json() {
+    // truth.json and the EXR attribute carry the scene as JSON; it must parse back.
+    let scenes = [
+        Scene::Uniform { luminance: 1.0 },
+        Scene::Gradient { a: 2.0, b: 1.0 },
+        Scene::Sun { sky_luminance: 3.0, sun: SunDisc::new(1e9, 30.0, -20.0) },
+        Scene::Cie(CieSky { sky_type: 12, zenith_luminance: 5.0, sun_zenith_deg: 30.0, sun_azimuth_deg: 0.0, ground_luminance: 1.0 }),
+    ];
+    for s in scenes {
+        let json = serde_json::to_string(&s).unwrap();
+        let back: Scene = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{json}: {e}"));
+        assert_eq!(back, s);
+    }
+}

@@ -47,8 +47,9 @@ pub struct Args {
     /// Sun zenith angle, degrees (also the CIE skies' sun).
     #[arg(long, default_value_t = 40.0)]
     pub sun_zenith_deg: f64,
-    /// Sun azimuth = the yaw of a camera looking at it, degrees.
-    #[arg(long, default_value_t = -90.0)]
+    /// Sun azimuth = the yaw of a camera looking at it, degrees (default: in the first
+    /// default frame's view, 20° above its centre).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub sun_azimuth_deg: f64,
     /// CIE skies: zenith luminance, cd/m².
     #[arg(long, default_value_t = 6000.0)]
