@@ -228,3 +228,27 @@ fn synth_half_exr_holds_the_rounded_values_and_overflow_is_an_error() {
     assert_eq!(code, 2);
     assert!(stderr.contains("scene.exr") && stderr.contains("65504"), "{stderr}");
 }
+
+#[test]
+fn expected_ratio_accounts_for_the_stated_nd_but_not_its_flat_field() {
+    // A 3-stop ND stated in the manifest is part of the prediction (ratio 1 up to f32 rounding
+    // of the calibrated view, 1e-6); a +20 % corner flat-field error is not, so the ratio is
+    // 1 / mean(1 + 0.2 r²) — with r² averaging ≈ 0.33 over the frame, ≈ 0.94: between 0.9 and 0.99.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, flat: &str| {
+        let out = dir.path().join(name);
+        let (code, stdout, stderr) = run_luxcheck([
+            "--json", "--quiet", "synth", "-o", out.to_str().unwrap(), "--scene", "uniform", "--height", "32",
+            "--view", "0,40,0", "--frame-size", "60,40", "--no-noise", "--nd-stops", "3", "--nd-flat-field", flat,
+        ]);
+        assert_eq!(code, 0, "{stderr}");
+        let manifest = std::fs::read_to_string(out.join("capture.toml")).unwrap();
+        assert!(manifest.contains("nd_stops = 3.0"), "{manifest}");
+        let truth: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        truth["frames"][0]["expected_clipped_ratio"].as_f64().unwrap()
+    };
+    let flat = run("a", "0");
+    assert!((flat - 1.0).abs() < 1e-6, "{flat}");
+    let cornered = run("b", "0.2");
+    assert!(cornered > 0.9 && cornered < 0.99, "{cornered}");
+}

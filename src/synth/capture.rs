@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::camera::{auto_exposure_time, normalised_exposure, simulate_frame, Faults, Sensor};
+use super::camera::{auto_exposure_time, normalised_exposure, simulate_frame, Faults, NdFilter, Sensor};
 use super::scenes::Scene;
 use super::SynthError;
 use crate::geometry::{render_view, CameraModel, Projection, View};
@@ -172,7 +172,8 @@ pub struct FrameTruth {
     /// The exposure the manifest implies (ISO default lens, no flare).
     pub nominal_exposure: CameraExposure,
     /// Σ min(pred, 1) / Σ min(raw, 1) over valid CFA sites, noise-free: prediction from the HDRI
-    /// calibrated (method `exact`) to the metered lux with the nominal exposure.
+    /// calibrated (method `exact`) to the metered lux with the nominal exposure and the stated
+    /// ND density (2^−nd_stops; its flat-field error is a fault the prediction does not know).
     pub expected_clipped_ratio: f64,
     /// Fraction of valid sites at or above the clip level in the raw frame.
     pub saturated_fraction: f64,
@@ -351,7 +352,15 @@ pub fn write_capture(spec: &SynthSpec, dir: &Path, progress: &dyn Fn(&str)) -> R
 
         // Expected clipped-luminance ratio from noise-free site values.
         let (pred_view, _) = render_view(&calibrated, &camera);
-        let pred = normalised_exposure(&pred_view, &camera, &nominal, &Faults::none());
+        // The harness knows the stated ND density (the manifest's nd_stops), not its flat-field error.
+        let stated = Faults {
+            nd: spec.faults.nd.map(|nd| NdFilter {
+                stops: nd.stops,
+                flat_field_c: 0.0,
+            }),
+            ..Faults::none()
+        };
+        let pred = normalised_exposure(&pred_view, &camera, &nominal, &stated);
         let clip = spec.faults.early_clip.unwrap_or(1.0);
         let (mut sp, mut sr, mut sat, mut n) = (0.0, 0.0, 0usize, 0usize);
         for ((y, x), &ok) in sim.valid.indexed_iter() {
