@@ -11,7 +11,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use luxcheck::merge::fisheye::{
-    equidistant_pixel_weights, equisolid_to_equidistant, radiance_half_step, resize_area, vignetting_correction, RADIANCE_WEIGHTS,
+    equidistant_pixel_weights, fisheye_corr_equisolid, radiance_half_step, resize_area, vignetting_correction, RADIANCE_WEIGHTS,
 };
 use luxcheck::merge::{merge_frames, read_frames, Frame, HdrgenResponse, MergeMode, MergeOptions, Response, Weighting};
 use luxcheck::Image;
@@ -68,8 +68,9 @@ fn pipeline_luminance(frames: &[Frame], opts: &MergeOptions, f: &Facts) -> Vec<f
         let p = PathBuf::from(dir).join(format!("resized-equisolid-{}.exr", opts.mode.name()));
         luxcheck::image::write_exr(&p, &Image::new(resized.clone(), luxcheck::Colourspace::Srgb), Default::default()).unwrap();
     }
-    // The crop circle is the lens's equisolid 186° view; the output is an equidistant 180° view.
-    let small = equisolid_to_equidistant(resized.view(), 186.0, 1000, 180.0);
+    // Projection adjustment exactly as the tool does it: Radiance fisheye_corr.cal (equisolid
+    // 180° → equidistant 180°), see `fisheye_corr_equisolid`.
+    let small = fisheye_corr_equisolid(resized.view());
     let mut lum = vec![0.0f64; 1000 * 1000];
     for y in 0..1000 {
         for x in 0..1000 {
@@ -219,14 +220,14 @@ fn radiantlab_vertical_illuminance_within_one_percent() {
         );
         // What this test holds (numbers and their explanation in docs/notes/merge.md):
         // - the absolute scale differs by one global factor (hdrgen's EXIF-based scale vs
-        //   colour-hdri's K = 12.5 units; measured 6.80×), so only a constant is free;
-        // - per-pixel agreement after that constant: MAD of log2 ratio 0.24 stops with the
-        //   documented crop/projection (0.06 with a fitted 4-px centre shift), bound 0.35;
-        // - vertical illuminance after the one constant: −4.9 % (compat) / −8.1 % (robust) with
-        //   the documented geometry, bound 10 %; +0.7 % / −2.3 % with the fitted geometry.
+        //   colour-hdri's K = 12.5 units; measured 6.85×), so only a constant is free;
+        // - per-pixel agreement after that constant: MAD of log2 ratio 0.12 (compat) / 0.13
+        //   (robust) stops with the documented crop and the tool's fisheye_corr.cal; bound 0.2;
+        // - vertical illuminance after the one constant: −2.5 % (compat) / −5.1 % (robust);
+        //   bound 7 %. (A fitted 2-px centre shift gives −1.5 % / −4.9 %.)
         assert!((1.0..64.0).contains(&scale), "{}: global scale {scale} is not a plain constant", mode.name());
-        assert!(mad < 0.35, "{}: per-pixel MAD {mad} stops", mode.name());
+        assert!(mad < 0.2, "{}: per-pixel MAD {mad} stops", mode.name());
         let scaled = e_ours * scale / f.expected_lx - 1.0;
-        assert!(scaled.abs() < 0.10, "{}: scale-matched E_v off by {:.2} %", mode.name(), 100.0 * scaled);
+        assert!(scaled.abs() < 0.07, "{}: scale-matched E_v off by {:.2} %", mode.name(), 100.0 * scaled);
     }
 }

@@ -249,6 +249,38 @@ pub fn equisolid_to_equidistant(image: ArrayView3<'_, f32>, source_view_deg: f64
     Array3::from_shape_vec((out_size, out_size, c), out).expect("shape")
 }
 
+/// HDRICalibrationTool's projection adjustment, Radiance `fisheye_corr.cal` (G. Ward, rev 1.5)
+/// with its default `rad(r) = mapsolid(r) = 2/π · asin(√2 r)`: the input square image is taken
+/// as an equisolid fisheye whose inscribed circle (r = 0.5 of the width) is 180°; output pixel
+/// at normalised radius r samples the input at the first-order inverse `2r − rad(r)` (the
+/// `.cal` file's `xoff = (x − xc)(1 − rad(r)/r)`), bilinearly here; outside r = 0.5 is 0.
+pub fn fisheye_corr_equisolid(image: ArrayView3<'_, f32>) -> Array3<f32> {
+    let (h, w, c) = image.dim();
+    let (xc, yc) = (w as f64 / 2.0, h as f64 / 2.0);
+    let mut out = vec![0f32; h * w * c];
+    out.par_chunks_mut(w * c).enumerate().for_each(|(y, row)| {
+        for x in 0..w {
+            let (dx, dy) = (x as f64 + 0.5 - xc, y as f64 + 0.5 - yc);
+            let r = ((dx / w as f64).powi(2) + (dy / h as f64).powi(2)).sqrt();
+            if r > 0.5 {
+                continue;
+            }
+            let mapped = 2.0 / std::f64::consts::PI * (std::f64::consts::SQRT_2 * r).min(1.0).asin();
+            let rmult = mapped / (r + 1e-7);
+            let (sx, sy) = (xc + dx * (2.0 - rmult) - 0.5, yc + dy * (2.0 - rmult) - 0.5);
+            let (x0, y0) = (sx.floor(), sy.floor());
+            let (tx, ty) = (sx - x0, sy - y0);
+            for ch in 0..c {
+                let at = |xx: f64, yy: f64| image[[yy.clamp(0.0, (h - 1) as f64) as usize, xx.clamp(0.0, (w - 1) as f64) as usize, ch]] as f64;
+                let v = (1.0 - ty) * ((1.0 - tx) * at(x0, y0) + tx * at(x0 + 1.0, y0))
+                    + ty * ((1.0 - tx) * at(x0, y0 + 1.0) + tx * at(x0 + 1.0, y0 + 1.0));
+                row[x * c + ch] = v as f32;
+            }
+        }
+    });
+    Array3::from_shape_vec((h, w, c), out).expect("shape")
+}
+
 /// Polynomial vignetting correction factor `1 / (a4 r⁴ + a2 r² + 1)` at relative radius `r`
 /// (distance from the circle centre over its radius), HDRICalibrationTool's even polynomial.
 pub fn vignetting_correction(r: f64, a4: f64, a2: f64) -> f64 {
@@ -269,6 +301,19 @@ mod tests {
             let exact = std::f64::consts::PI * alpha.sin().powi(2);
             assert!((total - exact).abs() / exact < tol, "view {view}: {total} vs {exact}");
         }
+    }
+
+    /// fisheye_corr.cal samples output radius r at source radius 2r − (2/π)·asin(√2 r)
+    /// (analytic; 0.2699 at r = 0.25); bilinear sampling of a ramp returns it to < 0.51 px.
+    #[test]
+    fn fisheye_corr_samples_the_first_order_inverse() {
+        let img = Array3::from_shape_fn((1000, 1000, 1), |(_, x, _)| x as f32 + 0.5);
+        let out = fisheye_corr_equisolid(img.view());
+        // Output pixel 750 (centre 750.5, r = 0.2505): source x ≈ 500 + 1000·(2·0.2505 − rad(0.2505)).
+        let r = 0.2505f64;
+        let src = 500.0 + 1000.0 * (2.0 * r - 2.0 / std::f64::consts::PI * (2f64.sqrt() * r).asin());
+        assert!((out[[500, 750, 0]] as f64 - src).abs() < 0.51, "{} vs {src}", out[[500, 750, 0]]);
+        assert_eq!(out[[0, 0, 0]], 0.0);
     }
 
     #[test]
