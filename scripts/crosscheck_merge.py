@@ -6,6 +6,8 @@ Cases (every weighting function on each):
     Both sides get the *same decoded pixels*: the JPEGs are decoded once with Pillow (what
     colour-hdri's imageio reader uses) and written as lossless PNGs that luxcheck reads.
     A separate informational row merges the JPEGs directly (zune-jpeg vs libjpeg-turbo).
+  * frobisher with the response recovered from the frames on both sides
+    (`camera_response_functions_Debevec1997` vs `luxcheck merge --response debevec1997`).
   * synthetic 8-bit stacks with an hdrgen-style polynomial camera response (`.rsp`), applied
     by colour-hdri as `camera_response_functions` sampled at 256 levels (exact at 8-bit codes).
   * synthetic linear float EXR stacks (response linear).
@@ -35,6 +37,7 @@ from PIL import Image as PILImage  # noqa: E402
 
 import colour  # noqa: E402
 from colour_hdri import ImageStack, image_stack_to_HDRI  # noqa: E402
+from colour_hdri.calibration import camera_response_functions_Debevec1997  # noqa: E402
 from colour_hdri.generation import (  # noqa: E402
     double_sigmoid_anchored_function,
     hat_function,
@@ -139,6 +142,17 @@ def main():
                 ref = colour_hdri_merge(frames, exposures, wname, cctf=colour.models.eotf_sRGB)
                 ours = run_luxcheck(binary, pngs, tmp / "fro.exr", wname, "srgb", exposures)
                 rows.append(("frobisher (same decoded pixels)", wname, rel_err(ours, ref), True))
+            # Response recovered from the frames (camera_response_functions_Debevec1997), then the
+            # merge with those CRFs, on both sides.
+            stack = ImageStack()
+            for data, (n, t, s_) in zip(frames, exposures):
+                stack.append(Image(None, np.array(data, dtype=np.float64), Metadata(n, t, s_)))
+            stack.sort(_luminance_average_key)
+            crfs = camera_response_functions_Debevec1997(stack)
+            for wname in WEIGHTINGS:
+                ref = colour_hdri_merge(frames, exposures, wname, crfs=crfs)
+                ours = run_luxcheck(binary, pngs, tmp / "fro_crf.exr", wname, "debevec1997", exposures)
+                rows.append(("frobisher, response recovered (Debevec 1997)", wname, rel_err(ours, ref), True))
             ref = colour_hdri_merge(frames, exposures, "debevec1997", cctf=colour.models.eotf_sRGB)
             ours = run_luxcheck(binary, jpgs, tmp / "froj.exr", "debevec1997", "srgb", [])
             diff = np.abs(ours - ref) / ref

@@ -26,8 +26,9 @@ pub struct Args {
     /// Weighting function of the compat mode: debevec1997, hat, normal, double-sigmoid.
     #[arg(long, default_value = "debevec1997")]
     pub weighting: String,
-    /// Response: `srgb`, `gamma:G`, `linear`, or an hdrgen `.rsp` file. Default: `srgb` for
-    /// 8/16-bit frames, `linear` for EXR/Radiance frames.
+    /// Response: `srgb`, `gamma:G`, `linear`, an hdrgen `.rsp` file, or `debevec1997` to recover
+    /// it from the 8-bit frames themselves (colour-hdri's camera_response_functions_Debevec1997).
+    /// Default: `srgb` for 8/16-bit frames, `linear` for EXR/Radiance frames.
     #[arg(long)]
     pub response: Option<String>,
     /// Exposure time(s) in seconds overriding EXIF: one for all frames or one per frame
@@ -86,7 +87,9 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     let start = Instant::now();
     let weighting = Weighting::from_name(&args.weighting)
         .with_context(|| format!("--weighting `{}`: expected one of {}", args.weighting, Weighting::known_names()))?;
+    let recover = args.response.as_deref().is_some_and(|r| r.eq_ignore_ascii_case("debevec1997"));
     let response = match &args.response {
+        _ if recover => Response::Linear, // replaced by the recovered table below
         Some(spec) => Response::from_spec(spec)?,
         None if merge::is_float_image(&args.frames[0]) => Response::Linear,
         None => Response::Srgb,
@@ -95,7 +98,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     for (flag, v) in [("ghost-sigma", args.ghost_sigma), ("ghost-tolerance", args.ghost_tolerance)] {
         anyhow::ensure!(v.is_finite() && v >= 0.0, "--{flag} {v}: expected a non-negative number");
     }
-    let opts = MergeOptions {
+    let mut opts = MergeOptions {
         mode,
         weighting,
         response,
@@ -106,7 +109,12 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         ghost_relative_tolerance: args.ghost_tolerance,
         ..MergeOptions::default()
     };
-    let result = merge::merge_files(&args.frames, &opts)?;
+    let frames = merge::read_frames(&args.frames, &opts)?;
+    if recover {
+        opts.response = Response::Table(merge::recover_response_debevec1997(&frames)?);
+    }
+    let result = merge::merge_frames(&frames, &opts)?;
+    drop(frames);
     let sample = if args.half { ExrSample::Half } else { ExrSample::Float };
     write_exr(&args.output, &result.image, sample)?;
     let (w, h) = (result.image.width(), result.image.height());
@@ -120,7 +128,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         output: &args.output,
         mode: mode.name(),
         weighting: weighting.name(),
-        response: opts.response.describe(),
+        response: if recover { "debevec1997 (recovered)".into() } else { opts.response.describe() },
         width: w,
         height: h,
         frames: &result.frames,

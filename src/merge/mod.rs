@@ -56,6 +56,9 @@ pub enum MergeError {
     /// The response could not be read.
     #[error(transparent)]
     Response(#[from] ResponseError),
+    /// The camera response could not be recovered from the frames.
+    #[error("camera response recovery: {0}")]
+    ResponseRecovery(String),
     /// Frames differ in size.
     #[error("{path}: frame is {width}×{height}, but {first} is {first_width}×{first_height}; all frames of a bracket must have the same size")]
     SizeMismatch {
@@ -293,6 +296,30 @@ fn read_frame(path: &Path, index: usize, count: usize, opts: &MergeOptions) -> R
         iso: field(overrides[2], s_exif, "PhotographicSensitivity (ISO)", "iso")?,
     };
     Ok(Frame { stored, exposure })
+}
+
+/// Recovers the camera response of an 8-bit bracket as colour-hdri's
+/// `camera_response_functions_Debevec1997` does by default (Grossberg 2003 samples, 1000 of
+/// them; Debevec 1997 g_solve with λ = 30, n = 256, Debevec weights; degree-7 extrapolation;
+/// normalised), frames taken darkest first like `ImageStack.from_files`.
+pub fn recover_response_debevec1997(frames: &[Frame]) -> Result<ResponseTable, MergeError> {
+    let mut sorted: Vec<&Frame> = frames.iter().collect();
+    sorted.sort_by(|a, b| (1.0 / a.exposure.average_luminance()).total_cmp(&(1.0 / b.exposure.average_luminance())));
+    let mut codes: Vec<&[u8]> = Vec::new();
+    for f in &sorted {
+        match &f.stored.pixels {
+            StoredPixels::U8(v) => codes.push(v),
+            _ => return Err(MergeError::ResponseRecovery(format!("{}: Debevec 1997 recovery needs 8-bit frames", f.stored.path.display()))),
+        }
+    }
+    let sources: Vec<_> = codes
+        .iter()
+        .map(|v| move || v.chunks_exact(3).map(|p| [p[0] as f64 / 255.0, p[1] as f64 / 255.0, p[2] as f64 / 255.0]))
+        .collect();
+    let samples = debevec1997::samples_grossberg2003(&sources, 1000, 256);
+    let b: Vec<f64> = sorted.iter().map(|f| (1.0 / f.exposure.average_luminance()).ln()).collect();
+    debevec1997::camera_response_functions_debevec1997(&samples, &b, 30.0, Weighting::Debevec1997, 256)
+        .map_err(|e| MergeError::ResponseRecovery(e.to_string()))
 }
 
 /// Merges frames already in memory: sorts them darkest first (ascending `1 / average_luminance`,
