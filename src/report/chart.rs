@@ -179,7 +179,11 @@ fn tick_label(scale: Scale, v: f64) -> String {
         Scale::Log10 => {
             let k = v.round();
             if (v - k).abs() < 1e-6 {
-                format!("1e{k}")
+                match k as i64 {
+                    0 => "1".to_string(),
+                    1 => "10".to_string(),
+                    k => format!("1e{k}"),
+                }
             } else {
                 format!("{:.2e}", 10f64.powf(v))
             }
