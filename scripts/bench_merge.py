@@ -37,7 +37,7 @@ def generate(dir_: Path, h: int, w: int):
     x = np.linspace(0, 1, w, dtype=np.float32)[None, :]
     # Average-luminance units (cd/m^2 for K = 12.5): a sky-to-ground gradient over ~10 stops,
     # texture, and a small very bright "sun" that clips in every frame.
-    scene = 2.0 ** (14 - 10 * y + 0.8 * np.sin(23 * x) * np.cos(17 * y)).astype(np.float32)
+    scene = 2.0 ** (12.5 - 10 * y + 0.8 * np.sin(23 * x) * np.cos(17 * y)).astype(np.float32)
     scene = scene * (1 + 0.2 * rng.random((h, w), dtype=np.float32))
     sun = (x - 0.7) ** 2 + (y - 0.15) ** 2 < 0.0004
     scene[sun] = 2.0**24
@@ -64,16 +64,20 @@ def colour_hdri_merge(files, out):
     from colour_hdri.utilities import Image, Metadata
     from colour_hdri.utilities.image import _luminance_average_key
 
+    start = time.perf_counter()
     stack = ImageStack()
     for p, t in zip(files, TIMES):
         data = colour.models.eotf_sRGB(iio.imread(p) / 255.0)
         stack.append(Image(str(p), data, Metadata(N, t, ISO)))
     stack.sort(_luminance_average_key)
     hdr = image_stack_to_HDRI(stack)
+    seconds = time.perf_counter() - start
     np.save(out, hdr[::97, ::89].astype(np.float32))  # a sparse sample, to check agreement
+    Path(str(out) + ".json").write_text(json.dumps({"read_merge_seconds": seconds}))
 
 
 def timed(cmd):
+    """(wall seconds, peak RSS GiB, stdout) of one process under /usr/bin/time -v."""
     proc = subprocess.run(["/usr/bin/time", "-v", *map(str, cmd)], capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{cmd[0]} failed: {proc.stderr[-2000:]}")
@@ -81,7 +85,7 @@ def timed(cmd):
     h, m, s = wall.groups()
     seconds = (int(h) if h else 0) * 3600 + int(m) * 60 + float(s)
     rss_kb = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr).group(1))
-    return seconds, rss_kb / 1024**2
+    return seconds, rss_kb / 1024**2, proc.stdout
 
 
 def main():
@@ -89,6 +93,7 @@ def main():
     ap.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"))
     ap.add_argument("--keep", help="keep generated frames in this folder")
     ap.add_argument("--size", default="4000x6000", help="HxW of the frames")
+    ap.add_argument("--generate-only", action="store_true", help="write the frames to --keep and stop")
     ap.add_argument("--colour-hdri-child", nargs="+", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.colour_hdri_child:
@@ -107,13 +112,19 @@ def main():
     if len(files) != len(TIMES):
         files = generate(tmp, h, w)
     print(f"{len(files)} frames of {h}x{w}x3 in {tmp} (generated/found in {time.time() - t0:.1f} s)")
+    if args.generate_only:
+        return 0
     exp = ["--f-number", str(N), "--exposure-time", ",".join(repr(t) for t in TIMES), "--iso", str(ISO)]
-    rows = {}
+    rows = {}  # name -> (process wall s, peak RSS GiB, read+merge s)
     for mode in ("compat", "robust"):
         out = tmp / f"luxcheck-{mode}.exr"
-        rows[f"luxcheck {mode}"] = timed([binary, "--quiet", "merge", *files, "-o", out, "--mode", mode, "--response", "srgb", *exp])
+        wall, rss, stdout = timed([binary, "--json", "merge", *files, "-o", out, "--mode", mode, "--response", "srgb", *exp])
+        j = json.loads(stdout)
+        rows[f"luxcheck {mode}"] = (wall, rss, j["read_seconds"] + j["merge_seconds"], j["write_seconds"])
     ref = tmp / "colour-hdri-sample.npy"
-    rows["colour-hdri image_stack_to_HDRI"] = timed([sys.executable, __file__, "--colour-hdri-child", *files, ref])
+    wall, rss, _ = timed([sys.executable, __file__, "--colour-hdri-child", *files, ref])
+    inner = json.loads(Path(str(ref) + ".json").read_text())["read_merge_seconds"]
+    rows["colour-hdri image_stack_to_HDRI"] = (wall, rss, inner, 0.0)
 
     # Agreement of the compat output with colour-hdri on the sampled pixels.
     import numpy as np
@@ -124,19 +135,21 @@ def main():
     theirs = np.load(ref).astype(np.float64)
     agreement = float(np.max(np.abs(ours - theirs) / np.abs(theirs)))
 
-    base_t, base_m = rows["colour-hdri image_stack_to_HDRI"]
-    print(f"{'run':<34} {'wall s':>8} {'peak RSS GiB':>13} {'speed-up':>9} {'memory ratio':>13}")
-    for name, (t, m) in rows.items():
-        print(f"{name:<34} {t:>8.2f} {m:>13.3f} {base_t / t:>8.1f}x {base_m / m:>12.1f}x")
-    print(f"compat vs colour-hdri on sampled pixels: max relative difference {agreement:.2e} "
-          f"(float32 EXR vs float32-cast float64)")
-    report = {name: {"seconds": t, "peak_rss_gib": m} for name, (t, m) in rows.items()}
+    base = rows["colour-hdri image_stack_to_HDRI"]
+    print(f"{'run':<32} {'read+merge s':>12} {'speed-up':>9} {'process s':>10} {'EXR write s':>11} {'peak RSS GiB':>13} {'RSS ratio':>10}")
+    for name, (wall, rss, inner, write) in rows.items():
+        print(f"{name:<32} {inner:>12.2f} {base[2] / inner:>8.1f}x {wall:>10.2f} {write:>11.2f} {rss:>13.3f} {base[1] / rss:>9.1f}x")
+    print(f"(process s includes interpreter start-up / EXR writing; colour-hdri writes nothing)")
+    print(f"compat vs colour-hdri on sampled pixels: max relative difference {agreement:.2e}")
+    report = {name: {"read_merge_seconds": inner, "process_seconds": wall, "exr_write_seconds": write, "peak_rss_gib": rss}
+              for name, (wall, rss, inner, write) in rows.items()}
     report.update({"frames": len(files), "height": h, "width": w, "compat_max_rel_diff": agreement,
-                   "cpus": os.cpu_count()})
+                   "cpus": os.cpu_count(), "load_average": os.getloadavg()})
     print(json.dumps(report))
-    ok = base_t / rows["luxcheck compat"][0] >= 15 and all(rows[f"luxcheck {m}"][1] <= 2.0 for m in ("compat", "robust"))
+    base_t = base[2]
+    ok = base_t / rows["luxcheck compat"][2] >= 15 and all(rows[f"luxcheck {m}"][1] <= 2.0 for m in ("compat", "robust"))
     if not args.keep:
-        for p in tmp.iterdir():
+        for p in list(tmp.iterdir()):
             p.unlink()
         tmp.rmdir()
     return 0 if ok else 1

@@ -71,6 +71,10 @@ struct Report<'a> {
     clipped_luminance_fraction: f64,
     ghost_pixels: usize,
     warnings: &'a [String],
+    /// Wall time: reading + decoding, merging, writing the EXR, total.
+    read_seconds: f64,
+    merge_seconds: f64,
+    write_seconds: f64,
     seconds: f64,
 }
 
@@ -109,14 +113,20 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         ghost_relative_tolerance: args.ghost_tolerance,
         ..MergeOptions::default()
     };
+    let t_read = Instant::now();
     let frames = merge::read_frames(&args.frames, &opts)?;
+    let read_seconds = t_read.elapsed().as_secs_f64();
     if recover {
         opts.response = Response::Table(merge::recover_response_debevec1997(&frames)?);
     }
+    let t_merge = Instant::now();
     let result = merge::merge_frames(&frames, &opts)?;
+    let merge_seconds = t_merge.elapsed().as_secs_f64();
     drop(frames);
     let sample = if args.half { ExrSample::Half } else { ExrSample::Float };
+    let t_write = Instant::now();
     write_exr(&args.output, &result.image, sample)?;
+    let write_seconds = t_write.elapsed().as_secs_f64();
     let (w, h) = (result.image.width(), result.image.height());
     if let Some(p) = &args.ghost_map {
         write_png_map(p, w, h, result.ghost_rejections.iter().copied().collect())?;
@@ -136,6 +146,9 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         clipped_luminance_fraction: result.clipped_luminance_fraction,
         ghost_pixels: result.ghost_pixels,
         warnings: &result.warnings,
+        read_seconds,
+        merge_seconds,
+        write_seconds,
         seconds: start.elapsed().as_secs_f64(),
     };
     let mut human = format!(

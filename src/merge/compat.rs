@@ -21,7 +21,7 @@ use crate::raw::ldr::StoredPixels;
 pub const EPSILON: f64 = f64::EPSILON;
 
 /// Rows per parallel work item.
-const ROW_BLOCK: usize = 16;
+const ROW_BLOCK: usize = 2;
 
 /// Weight and contribution `w · d / L` of one channel value, per colour-hdri.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,13 +96,13 @@ fn codes_present(pixels: &StoredPixels, codes: usize) -> Vec<[bool; 3]> {
 }
 
 /// The Debevec normaliser of a frame: max raw weight over all its clipped, decoded values.
-pub(crate) fn frame_normaliser(pixels: &StoredPixels, opts: &MergeOptions) -> f64 {
+pub(crate) fn frame_normaliser(pixels: &StoredPixels, opts: &MergeOptions, present: Option<&[[bool; 3]]>) -> f64 {
     if opts.weighting != super::Weighting::Debevec1997 {
         return 1.0;
     }
     match code_count(pixels) {
         Some(codes) => {
-            let present = codes_present(pixels, codes);
+            let present = present.expect("codes present of an integer frame");
             let max = (codes - 1) as f64;
             let mut values = Vec::new();
             for (code, p) in present.iter().enumerate() {
@@ -168,7 +168,8 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
     let mut warnings = Vec::new();
     let mut evals = Vec::with_capacity(count);
     for (index, f) in frames.iter().enumerate() {
-        let normaliser = frame_normaliser(&f.stored.pixels, opts);
+        let present = code_count(&f.stored.pixels).map(|codes| codes_present(&f.stored.pixels, codes));
+        let normaliser = frame_normaliser(&f.stored.pixels, opts, present.as_deref());
         if !(normaliser > 0.0) {
             return Err(MergeError::NoUsablePixels { path: f.stored.path.clone() });
         }
@@ -185,7 +186,7 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
             None => FrameEval::Direct { index, count, opts, normaliser, l },
         };
         evals.push(eval);
-        if has_non_positive(&f.stored.pixels, &opts.response) {
+        if has_non_positive(&f.stored.pixels, &opts.response, present.as_deref()) {
             warnings.push(format!(
                 "{}: some channel values are ≤ 0 after decoding; they were clipped to ε as colour-hdri does",
                 f.stored.path.display()
@@ -209,15 +210,7 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
             let mut sat_frames = vec![0u32; clip_rows.len()];
             for ((f, e), &t) in frames.iter().zip(&evals).zip(&thresholds) {
                 accumulate(e, &f.stored.pixels, start, &mut num, &mut den);
-                let mut px_sat = vec![false; clip_rows.len()];
-                for k in 0..len {
-                    if f.stored.pixels.value(start + k) >= t {
-                        px_sat[k / 3] = true;
-                    }
-                }
-                for (c, s) in sat_frames.iter_mut().zip(px_sat) {
-                    *c += s as u32;
-                }
+                count_saturated(&f.stored.pixels, start, len, t, &mut sat_frames);
             }
             for ((v, n), d) in rows.iter_mut().zip(&num).zip(&den) {
                 *v = (n / d) as f32;
@@ -234,22 +227,48 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
     })
 }
 
+/// Adds 1 to `counts[k]` for each pixel `k` (from sample `start`) with any channel saturated.
+fn count_saturated(pixels: &StoredPixels, start: usize, len: usize, threshold: f64, counts: &mut [u32]) {
+    match pixels {
+        StoredPixels::U8(v) => {
+            for (px, c) in v[start..start + len].chunks_exact(3).zip(counts.iter_mut()) {
+                *c += px.contains(&u8::MAX) as u32;
+            }
+        }
+        StoredPixels::U16(v) => {
+            for (px, c) in v[start..start + len].chunks_exact(3).zip(counts.iter_mut()) {
+                *c += px.contains(&u16::MAX) as u32;
+            }
+        }
+        StoredPixels::F32(v) => {
+            for (px, c) in v[start..start + len].chunks_exact(3).zip(counts.iter_mut()) {
+                *c += px.iter().any(|&x| x as f64 >= threshold) as u32;
+            }
+        }
+    }
+}
+
 /// Adds one frame's weights and weighted values for samples `start ..` to the accumulators.
 fn accumulate(eval: &FrameEval<'_>, pixels: &StoredPixels, start: usize, num: &mut [f64], den: &mut [f64]) {
     let len = num.len();
     match (eval, pixels) {
+        // `start` is a multiple of 3 (whole pixels), so chunks of 3 are R, G, B.
         (FrameEval::Table(t), StoredPixels::U8(v)) => {
-            for (k, &code) in v[start..start + len].iter().enumerate() {
-                let c = t[code as usize][(start + k) % 3];
-                num[k] += c.weighted_value;
-                den[k] += c.weight;
+            for ((px, n), d) in v[start..start + len].chunks_exact(3).zip(num.chunks_exact_mut(3)).zip(den.chunks_exact_mut(3)) {
+                for c in 0..3 {
+                    let e = t[px[c] as usize][c];
+                    n[c] += e.weighted_value;
+                    d[c] += e.weight;
+                }
             }
         }
         (FrameEval::Table(t), StoredPixels::U16(v)) => {
-            for (k, &code) in v[start..start + len].iter().enumerate() {
-                let c = t[code as usize][(start + k) % 3];
-                num[k] += c.weighted_value;
-                den[k] += c.weight;
+            for ((px, n), d) in v[start..start + len].chunks_exact(3).zip(num.chunks_exact_mut(3)).zip(den.chunks_exact_mut(3)) {
+                for c in 0..3 {
+                    let e = t[px[c] as usize][c];
+                    n[c] += e.weighted_value;
+                    d[c] += e.weight;
+                }
             }
         }
         _ => {
@@ -262,11 +281,22 @@ fn accumulate(eval: &FrameEval<'_>, pixels: &StoredPixels, start: usize, num: &m
     }
 }
 
-fn has_non_positive(pixels: &StoredPixels, response: &Response) -> bool {
+fn has_non_positive(pixels: &StoredPixels, response: &Response, present: Option<&[[bool; 3]]>) -> bool {
     let decode = |x: f64, c: usize| if response.is_decoding_curve() { response.apply(c, x) } else { x };
-    match pixels {
-        StoredPixels::U8(v) => v.par_iter().enumerate().any(|(i, &x)| decode(x as f64 / 255.0, i % 3) <= 0.0),
-        StoredPixels::U16(v) => v.par_iter().enumerate().any(|(i, &x)| decode(x as f64 / 65535.0, i % 3) <= 0.0),
-        StoredPixels::F32(v) => v.par_iter().enumerate().any(|(i, &x)| decode(x as f64, i % 3) <= 0.0),
+    match code_count(pixels) {
+        // Integer frames: decode each code that occurs once, not every sample.
+        Some(codes) => {
+            let max = (codes - 1) as f64;
+            let _ = pixels;
+            present
+                .expect("codes present of an integer frame")
+                .iter()
+                .enumerate()
+                .any(|(code, p)| (0..3).any(|c| p[c] && decode(code as f64 / max, c) <= 0.0))
+        }
+        None => {
+            let StoredPixels::F32(v) = pixels else { unreachable!() };
+            v.par_iter().enumerate().any(|(i, &x)| decode(x as f64, i % 3) <= 0.0)
+        }
     }
 }
