@@ -287,7 +287,6 @@ fn has_non_positive(pixels: &StoredPixels, response: &Response, present: Option<
         // Integer frames: decode each code that occurs once, not every sample.
         Some(codes) => {
             let max = (codes - 1) as f64;
-            let _ = pixels;
             present
                 .expect("codes present of an integer frame")
                 .iter()
