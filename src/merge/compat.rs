@@ -71,8 +71,10 @@ fn codes_present(pixels: &StoredPixels, codes: usize) -> Vec<[bool; 3]> {
         v.par_chunks(CHUNK)
             .map(|chunk| {
                 let mut acc = vec![[false; 3]; codes];
-                for (i, &x) in chunk.iter().enumerate() {
-                    acc[x.into() as usize][i % 3] = true;
+                for px in chunk.chunks_exact(3) {
+                    for c in 0..3 {
+                        acc[px[c].into() as usize][c] = true;
+                    }
                 }
                 acc
             })
