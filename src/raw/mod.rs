@@ -2,23 +2,34 @@
 //! demosaic, DNG writing; LDR frames (JPEG/PNG/TIFF) linearised by a curve or response.
 //!
 //! - [`exif`]: exposure metadata from EXIF with exact rationals (`read_exif_exposure`).
+//! - [`decode`]: rawler calls with panics contained.
+//! - [`metadata`]: exposure + sensor layout of a frame (`read_metadata`).
+//! - [`linearise`], [`demosaic`]: the pure maths of development.
+//! - [`develop`]: raw file → linear RGB [`crate::image::Image`] + saturation mask (`develop`).
 //! - [`dng`]: DNG writer for simulated sensors (`write_dng`).
 //! - [`ldr`]: LDR frame linearisation (sRGB curve, gamma, hdrgen `.rsp`).
 
 use std::path::{Path, PathBuf};
 
+pub mod decode;
+pub mod demosaic;
+pub mod develop;
 pub mod dng;
 pub mod exif;
 pub mod ldr;
+pub mod linearise;
+pub mod metadata;
 
+pub use develop::{develop, Demosaic, DevelopOptions, DevelopedFrame};
 pub use dng::{write_dng, CfaPattern, DngFrame};
 pub use exif::{read_exif_exposure, ExifExposure, Rational};
+pub use metadata::{read_metadata, RawMetadata};
 
 /// Errors reading, decoding or writing raw frames; each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum RawError {
     /// The file could not be opened or read.
-    #[error("{path}: {source}")]
+    #[error("{path}: cannot read the file")]
     Io {
         path: PathBuf,
         #[source]
@@ -53,7 +64,7 @@ pub enum RawError {
         message: String,
     },
     /// Writing an output file failed.
-    #[error("{path}: cannot write: {source}")]
+    #[error("{path}: cannot write the file")]
     Write {
         path: PathBuf,
         #[source]
@@ -61,21 +72,30 @@ pub enum RawError {
     },
 }
 
-/// Reads a whole file, with clear errors for a missing file, a directory or an empty file.
-pub(crate) fn read_file_bytes(path: &Path) -> Result<Vec<u8>, RawError> {
-    if path.is_dir() {
+/// Checks that `path` is a readable, non-empty file (not a directory); returns its length.
+pub(crate) fn check_readable_file(path: &Path) -> Result<u64, RawError> {
+    let meta = std::fs::metadata(path).map_err(|source| RawError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if meta.is_dir() {
         return Err(RawError::IsDirectory {
             path: path.to_path_buf(),
         });
     }
-    let bytes = std::fs::read(path).map_err(|source| RawError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    if bytes.is_empty() {
+    if meta.len() == 0 {
         return Err(RawError::Empty {
             path: path.to_path_buf(),
         });
     }
-    Ok(bytes)
+    Ok(meta.len())
+}
+
+/// Reads a whole file, with clear errors for a missing file, a directory or an empty file.
+pub(crate) fn read_file_bytes(path: &Path) -> Result<Vec<u8>, RawError> {
+    check_readable_file(path)?;
+    std::fs::read(path).map_err(|source| RawError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
