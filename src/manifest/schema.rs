@@ -234,7 +234,15 @@ fn validate(path: &Path, folder: &Path, key: &str, spec: &mut CaptureSpec) -> Re
             for (i, f) in b.frames.iter().enumerate() {
                 resolved.push(resolve_inside(folder, f).map_err(|e| err(format!("{key}.bracket.frames[{i}]"), &e))?);
             }
-            spec.bracket.as_mut().expect("checked above").frames = resolved;
+            let bracket = spec.bracket.as_mut().expect("checked above");
+            bracket.frames = resolved;
+            if let Some(r) = &bracket.response {
+                let keyword = matches!(r.to_ascii_lowercase().as_str(), "linear" | "srgb" | "debevec1997") || r.to_ascii_lowercase().starts_with("gamma:");
+                if !keyword {
+                    let path = resolve_inside(folder, Path::new(r)).map_err(|e| err(format!("{key}.bracket.response"), &format!("`linear`, `srgb`, `gamma:G`, `debevec1997` or an .rsp file: {e}")))?;
+                    bracket.response = Some(path.display().to_string());
+                }
+            }
         }
     }
     if spec.frames.is_empty() {
