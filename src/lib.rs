@@ -9,6 +9,7 @@
 pub mod bench;
 pub mod cli;
 pub mod compare;
+pub mod explain;
 pub mod geometry;
 pub mod harness;
 pub mod image;

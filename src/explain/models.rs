@@ -1,0 +1,695 @@
+//! Nested explanatory models of a frame's disagreement, fitted to tile means of the raw and
+//! predicted channels, and selected by AIC and BIC.
+//!
+//! Every model explains the raw frame's channel c at a pixel from the prediction P_c:
+//!
+//! ```text
+//! raw_c = a · g_c · (cos⁴θ)^γ · (1 + k ρ²) · P_c + b
+//! ```
+//!
+//! | term | parameter | fault it stands for | absent value |
+//! |---|---|---|---|
+//! | `scale` (M0) | a (reported as pred/raw = 1/a) | meter error, lens factor q, bias | a = 1 |
+//! | `cos4` | γ, exponent of the per-pixel cos⁴θ off-axis falloff | natural vignetting | γ = 0 |
+//! | `flare` | b, additive veiling glare H_f in saturation units | flare | b = 0 |
+//! | `radial` | k, ND flat-field ×(1 + k ρ²), ρ = 1 at the corners | ND flat-field | k = 0 |
+//! | `channel` | ln g_R, ln g_B (g_G = 1) | per-channel scale (white balance) | g = 1 |
+//!
+//! The nested chain is M0 = scale, M1 = M0 + cos4, M2 = M1 + flare, M3 = M2 + radial,
+//! M4 = M3 + channel. Selection considers every model that contains `scale` (the 16 subsets
+//! of the other terms, the chain among them), so that a capture with one fault can select the
+//! model with exactly that term.
+//!
+//! **Data.** Comparable pixels (valid, no channel saturated in either frame, every channel above
+//! the noise floor) are grouped into square tiles; each tile × channel gives one observation
+//! `y = ln(Σ raw_c / Σ P_c)`. Neighbouring pixels are correlated (the scene's texture, the
+//! demosaic, the view's supersampling), so the tile, not the pixel, is the unit of the
+//! likelihood: the effective n is the number of tile × channel observations. A tile's falloff
+//! and radius enter through the P-weighted mean, variance and covariance of ln cos⁴θ and ρ² over
+//! its pixels (a second-order expansion of the tile mean), and the flare term as `b / mean(P_c)`
+//! (exact for an additive term).
+//!
+//! **Loss.** Huber's M-estimator (c = 1.345, scale = 1.4826 · MAD of the residuals, refreshed
+//! every iteration) minimised by iteratively reweighted Levenberg–Marquardt (Huber 1981,
+//! *Robust Statistics*, §7.8). Standard errors: `s² (JᵀWJ)⁻¹` with `s² = Σ w r² / (Σ w − p)`.
+//!
+//! **Selection.** Robust AIC of Ronchetti (1985, *Statist. Probab. Lett.* 3, 21–23):
+//! `AIC = 2 Σ ρ_H(r_i / σ̂) + 2p`, with σ̂ the residual scale of the largest model so that
+//! every model is judged on the same scale; the BIC uses `p ln n` (Machado 1993). The model
+//! picked is the BIC's (large n: the AIC tends to keep spurious terms); both are reported.
+
+use ndarray::{ArrayView2, ArrayView3};
+use serde::{Deserialize, Serialize};
+
+/// Huber's tuning constant (95 % efficiency at the normal).
+pub const HUBER_C: f64 = 1.345;
+
+/// A term of the explanatory model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Term {
+    /// Constant scale a (M0).
+    Scale,
+    /// cos⁴θ off-axis falloff, exponent γ.
+    Cos4,
+    /// Additive flare b (saturation units).
+    Flare,
+    /// Radial ND flat-field ×(1 + k ρ²).
+    Radial,
+    /// Per-channel scale g_R, g_B relative to green.
+    Channel,
+}
+
+impl Term {
+    /// All terms in the order of the nested chain M0 … M4.
+    pub const ALL: [Term; 5] = [Term::Scale, Term::Cos4, Term::Flare, Term::Radial, Term::Channel];
+
+    /// Name in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Term::Scale => "scale",
+            Term::Cos4 => "cos4",
+            Term::Flare => "flare",
+            Term::Radial => "radial",
+            Term::Channel => "channel",
+        }
+    }
+
+    /// Indices of this term's parameters in [`Fit::params`].
+    fn params(self) -> &'static [usize] {
+        match self {
+            Term::Scale => &[P_LN_A],
+            Term::Cos4 => &[P_GAMMA],
+            Term::Flare => &[P_FLARE],
+            Term::Radial => &[P_RADIAL],
+            Term::Channel => &[P_LN_GR, P_LN_GB],
+        }
+    }
+}
+
+/// Parameter slots: ln a, γ, k (radial), b (flare), ln g_R, ln g_B.
+pub const N_PARAMS: usize = 6;
+const P_LN_A: usize = 0;
+const P_GAMMA: usize = 1;
+const P_RADIAL: usize = 2;
+const P_FLARE: usize = 3;
+const P_LN_GR: usize = 4;
+const P_LN_GB: usize = 5;
+
+/// A model: the set of its terms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+pub struct Model {
+    /// Bit i set = `Term::ALL[i]` is in the model.
+    pub mask: u8,
+}
+
+impl Model {
+    /// The model with exactly `terms`.
+    pub fn of(terms: &[Term]) -> Model {
+        Model { mask: terms.iter().fold(0, |m, &t| m | 1 << t as u8) }
+    }
+
+    /// Whether `term` is in the model.
+    pub fn has(self, term: Term) -> bool {
+        self.mask & (1 << term as u8) != 0
+    }
+
+    /// Terms in chain order.
+    pub fn terms(self) -> Vec<Term> {
+        Term::ALL.iter().copied().filter(|&t| self.has(t)).collect()
+    }
+
+    /// Number of free parameters.
+    pub fn n_params(self) -> usize {
+        self.terms().iter().map(|t| t.params().len()).sum()
+    }
+
+    /// Name: `M0` plus the extra terms (`M0+flare`); M0 … M4 of the nested chain are named so.
+    pub fn name(self) -> String {
+        let chain = (0..=4).find(|&i| self.mask == (1u8 << (i + 1)) - 1);
+        match chain {
+            Some(i) => format!("M{i}"),
+            None => {
+                let mut s = if self.has(Term::Scale) { "M0".to_string() } else { "none".to_string() };
+                for t in self.terms().into_iter().filter(|&t| t != Term::Scale) {
+                    s.push('+');
+                    s.push_str(t.name());
+                }
+                s
+            }
+        }
+    }
+
+    /// Every model with `scale`: the 16 subsets of the other four terms.
+    pub fn candidates() -> Vec<Model> {
+        (0u8..16).map(|extra| Model { mask: 1 | (extra << 1) }).collect()
+    }
+
+    /// The nested chain M0 … M4.
+    pub fn chain() -> Vec<Model> {
+        (0..5).map(|i| Model { mask: (1u8 << (i + 1)) - 1 }).collect()
+    }
+
+    fn free(self) -> Vec<usize> {
+        self.terms().iter().flat_map(|t| t.params().iter().copied()).collect()
+    }
+}
+
+/// One observation: a tile × channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TileObservation {
+    /// ln(Σ raw_c / Σ P_c) over the tile's comparable pixels.
+    pub y: f64,
+    /// Channel (0 R, 1 G, 2 B).
+    pub channel: usize,
+    /// P-weighted mean of ln cos⁴θ.
+    pub ln_cos4: f64,
+    /// P-weighted mean of ρ².
+    pub rho2: f64,
+    /// P-weighted variance of ln cos⁴θ within the tile.
+    pub var_ln_cos4: f64,
+    /// P-weighted covariance of ln cos⁴θ and ρ² within the tile.
+    pub cov_ln_cos4_rho2: f64,
+    /// 1 / mean(P_c): the flare term's multiplier.
+    pub inv_mean_pred: f64,
+}
+
+/// Errors of the model fit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    #[error("only {have} usable tile observations, need at least {need} to fit the explanatory models")]
+    TooFewObservations { have: usize, need: usize },
+    #[error("arrays differ in shape: {0}")]
+    Shape(String),
+}
+
+/// Minimum observations for the fit (the largest model has 6 parameters).
+pub const MIN_OBSERVATIONS: usize = 24;
+
+/// Builds tile × channel observations from per-pixel channel maps.
+///
+/// `pred`, `raw`: (h, w, 3), unclipped channel values in saturation units; `usable`: the
+/// comparable pixels; `ln_cos4`: ln cos⁴θ per pixel (θ off the optical axis); `rho2`: squared
+/// distance from the centre over the squared half diagonal. Tiles with fewer than half their
+/// pixels usable are skipped.
+pub fn tile_observations(
+    pred: ArrayView3<'_, f64>,
+    raw: ArrayView3<'_, f64>,
+    usable: ArrayView2<'_, bool>,
+    ln_cos4: ArrayView2<'_, f64>,
+    rho2: ArrayView2<'_, f64>,
+    tile: usize,
+) -> Result<Vec<TileObservation>, ModelError> {
+    let (h, w, c) = pred.dim();
+    if raw.dim() != (h, w, c) || usable.dim() != (h, w) || ln_cos4.dim() != (h, w) || rho2.dim() != (h, w) || c != 3 {
+        return Err(ModelError::Shape(format!("pred {:?}, raw {:?}, usable {:?}", pred.dim(), raw.dim(), usable.dim())));
+    }
+    let tile = tile.max(1);
+    let mut out = Vec::new();
+    for ty in (0..h).step_by(tile) {
+        for tx in (0..w).step_by(tile) {
+            let mut n = 0usize;
+            let mut sums = [[0.0f64; 7]; 3]; // Σraw, ΣP, ΣP l, ΣP ρ², ΣP l², ΣP l ρ²
+            for y in ty..(ty + tile).min(h) {
+                for x in tx..(tx + tile).min(w) {
+                    if !usable[(y, x)] || !ln_cos4[(y, x)].is_finite() {
+                        continue;
+                    }
+                    n += 1;
+                    for (ch, s) in sums.iter_mut().enumerate() {
+                        let p = pred[(y, x, ch)];
+                        s[0] += raw[(y, x, ch)];
+                        s[1] += p;
+                        s[2] += p * ln_cos4[(y, x)];
+                        s[3] += p * rho2[(y, x)];
+                        s[4] += p * ln_cos4[(y, x)] * ln_cos4[(y, x)];
+                        s[5] += p * ln_cos4[(y, x)] * rho2[(y, x)];
+                    }
+                }
+            }
+            let full = (tile.min(h - ty)) * (tile.min(w - tx));
+            if n == 0 || 2 * n < full {
+                continue;
+            }
+            for (ch, s) in sums.iter().enumerate() {
+                if s[0] > 0.0 && s[1] > 0.0 {
+                    let (l, r) = (s[2] / s[1], s[3] / s[1]);
+                    out.push(TileObservation {
+                        y: (s[0] / s[1]).ln(),
+                        channel: ch,
+                        ln_cos4: l,
+                        rho2: r,
+                        var_ln_cos4: (s[4] / s[1] - l * l).max(0.0),
+                        cov_ln_cos4_rho2: s[5] / s[1] - l * r,
+                        inv_mean_pred: n as f64 / s[1],
+                    });
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The model's raw-to-prediction factor `raw_c / P_c` at a point (ln cos⁴θ, ρ², 1/P_c).
+pub fn model_factor(params: &[f64; N_PARAMS], channel: usize, ln_cos4: f64, rho2: f64, inv_pred: f64) -> f64 {
+    let g = match channel {
+        0 => params[P_LN_GR],
+        2 => params[P_LN_GB],
+        _ => 0.0,
+    };
+    (params[P_LN_A] + g + params[P_GAMMA] * ln_cos4).exp() * (1.0 + params[P_RADIAL] * rho2) + params[P_FLARE] * inv_pred
+}
+
+/// The model's ln(raw/pred) and its gradient for one observation. The tile's mean of
+/// `e^{γ l}(1 + k ρ²)` (P-weighted) is expanded to second order in the within-tile spread of
+/// l = ln cos⁴θ: `e^{γ l̄} [(1 + k ρ̄²)(1 + γ² V/2) + k γ C]`, V = var l, C = cov(l, ρ²).
+fn predict(params: &[f64; N_PARAMS], o: &TileObservation) -> (f64, [f64; N_PARAMS]) {
+    let g = match o.channel {
+        0 => params[P_LN_GR],
+        2 => params[P_LN_GB],
+        _ => 0.0,
+    };
+    let (gamma, k) = (params[P_GAMMA], params[P_RADIAL]);
+    let (v, c) = (o.var_ln_cos4, o.cov_ln_cos4_rho2);
+    let e = (params[P_LN_A] + g + gamma * o.ln_cos4).exp();
+    let spread = 1.0 + 0.5 * gamma * gamma * v;
+    let q = (1.0 + k * o.rho2) * spread + k * gamma * c;
+    let mult = e * q;
+    let z = mult + params[P_FLARE] * o.inv_mean_pred;
+    let mut grad = [0.0; N_PARAMS];
+    if !(z > 0.0) {
+        return (f64::NAN, grad);
+    }
+    grad[P_LN_A] = mult / z;
+    grad[P_GAMMA] = e * (o.ln_cos4 * q + (1.0 + k * o.rho2) * gamma * v + k * c) / z;
+    grad[P_RADIAL] = e * (o.rho2 * spread + gamma * c) / z;
+    grad[P_FLARE] = o.inv_mean_pred / z;
+    match o.channel {
+        0 => grad[P_LN_GR] = mult / z,
+        2 => grad[P_LN_GB] = mult / z,
+        _ => {}
+    }
+    (z.ln(), grad)
+}
+
+/// Huber's ρ.
+pub fn huber_rho(u: f64) -> f64 {
+    let a = u.abs();
+    if a <= HUBER_C {
+        0.5 * u * u
+    } else {
+        HUBER_C * a - 0.5 * HUBER_C * HUBER_C
+    }
+}
+
+fn huber_weight(u: f64) -> f64 {
+    let a = u.abs();
+    if a <= HUBER_C {
+        1.0
+    } else {
+        HUBER_C / a
+    }
+}
+
+/// 1.4826 · median |r| (residuals of a fit are centred by the scale term); floored so a
+/// noise-free fit does not divide by zero.
+pub fn mad_scale(r: &[f64]) -> f64 {
+    let mut a: Vec<f64> = r.iter().map(|v| v.abs()).filter(|v| v.is_finite()).collect();
+    if a.is_empty() {
+        return 1e-12;
+    }
+    a.sort_by(|x, y| x.total_cmp(y));
+    let m = if a.len() % 2 == 1 { a[a.len() / 2] } else { 0.5 * (a[a.len() / 2 - 1] + a[a.len() / 2]) };
+    (1.4826 * m).max(1e-12)
+}
+
+/// One fitted model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    /// The model.
+    pub model: Model,
+    /// Parameters (absent terms at their absent value).
+    pub params: [f64; N_PARAMS],
+    /// Standard errors (NaN for absent terms).
+    pub se: [f64; N_PARAMS],
+    /// Residuals y − ŷ per observation.
+    pub residuals: Vec<f64>,
+    /// The fit's own Huber scale.
+    pub scale: f64,
+    /// Whether the iteration converged.
+    pub converged: bool,
+}
+
+impl Fit {
+    /// Robust loss `2 Σ ρ_H(r / σ)` on a common scale σ.
+    pub fn loss(&self, sigma: f64) -> f64 {
+        2.0 * self.residuals.iter().map(|&r| huber_rho(r / sigma)).sum::<f64>()
+    }
+}
+
+/// Fits `model` to `obs` by iteratively reweighted Levenberg–Marquardt on the Huber loss.
+pub fn fit_model(obs: &[TileObservation], model: Model) -> Fit {
+    let free = model.free();
+    let mut params = [0.0; N_PARAMS];
+    if model.has(Term::Scale) {
+        let ys: Vec<f64> = obs.iter().map(|o| o.y).collect();
+        params[P_LN_A] = median(&ys);
+    }
+    let residuals_of = |p: &[f64; N_PARAMS]| -> Vec<f64> { obs.iter().map(|o| o.y - predict(p, o).0).collect() };
+    let objective = |r: &[f64], s: f64| -> f64 { r.iter().map(|&v| if v.is_finite() { huber_rho(v / s) } else { f64::INFINITY }).sum() };
+    let mut r = residuals_of(&params);
+    let mut lambda = 1e-3;
+    let mut converged = free.is_empty();
+    for _ in 0..200 {
+        if free.is_empty() {
+            break;
+        }
+        let s = mad_scale(&r);
+        let current = objective(&r, s);
+        let (jtj, jtr) = normal_equations(obs, &params, &r, s, &free);
+        let mut improved = false;
+        for _ in 0..30 {
+            let mut a = jtj.clone();
+            for i in 0..free.len() {
+                a[i][i] += lambda * jtj[i][i].max(1e-12);
+            }
+            let Some(step) = solve(&a, &jtr) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = params;
+            for (i, &p) in free.iter().enumerate() {
+                trial[p] += step[i];
+            }
+            let rt = residuals_of(&trial);
+            let candidate = objective(&rt, s);
+            if candidate <= current {
+                let change = step.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                params = trial;
+                r = rt;
+                lambda = (lambda / 3.0).max(1e-12);
+                improved = true;
+                if change < 1e-10 {
+                    converged = true;
+                }
+                break;
+            }
+            lambda *= 4.0;
+        }
+        if !improved || converged {
+            converged = true;
+            break;
+        }
+    }
+    let scale = mad_scale(&r);
+    let mut se = [f64::NAN; N_PARAMS];
+    if !free.is_empty() {
+        let (jtj, _) = normal_equations(obs, &params, &r, scale, &free);
+        let weights: Vec<f64> = r.iter().map(|&v| huber_weight(v / scale)).collect();
+        let sw: f64 = weights.iter().sum();
+        let s2 = r.iter().zip(&weights).map(|(v, w)| w * v * v).sum::<f64>() / (sw - free.len() as f64).max(1.0);
+        if let Some(inv) = invert(&jtj) {
+            for (i, &p) in free.iter().enumerate() {
+                se[p] = (s2 * inv[i][i]).max(0.0).sqrt();
+            }
+        }
+    }
+    Fit { model, params, se, residuals: r, scale, converged }
+}
+
+fn normal_equations(obs: &[TileObservation], params: &[f64; N_PARAMS], r: &[f64], s: f64, free: &[usize]) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let k = free.len();
+    let mut jtj = vec![vec![0.0; k]; k];
+    let mut jtr = vec![0.0; k];
+    for (o, &ri) in obs.iter().zip(r) {
+        if !ri.is_finite() {
+            continue;
+        }
+        let (_, g) = predict(params, o);
+        let w = huber_weight(ri / s);
+        for i in 0..k {
+            jtr[i] += w * g[free[i]] * ri;
+            for j in 0..k {
+                jtj[i][j] += w * g[free[i]] * g[free[j]];
+            }
+        }
+    }
+    (jtj, jtr)
+}
+
+/// Solves `a x = b` by Gaussian elimination with partial pivoting; None when singular.
+fn solve(a: &[Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
+    let n = b.len();
+    let mut m: Vec<Vec<f64>> = a.iter().zip(b).map(|(row, &bi)| row.iter().copied().chain(std::iter::once(bi)).collect()).collect();
+    let norm = a.iter().flatten().fold(0.0f64, |acc, v| acc.max(v.abs()));
+    for col in 0..n {
+        let piv = (col..n).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;
+        if !(m[piv][col].abs() > 1e-14 * norm.max(1e-300)) {
+            return None;
+        }
+        m.swap(col, piv);
+        for row in 0..n {
+            if row != col {
+                let f = m[row][col] / m[col][col];
+                for c in col..=n {
+                    m[row][c] -= f * m[col][c];
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| m[i][n] / m[i][i]).collect())
+}
+
+fn invert(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = a.len();
+    let mut cols = Vec::with_capacity(n);
+    for j in 0..n {
+        let e: Vec<f64> = (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
+        cols.push(solve(a, &e)?);
+    }
+    Some((0..n).map(|i| (0..n).map(|j| cols[j][i]).collect()).collect())
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut a: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if a.is_empty() {
+        return 0.0;
+    }
+    a.sort_by(|x, y| x.total_cmp(y));
+    let n = a.len();
+    if n % 2 == 1 {
+        a[n / 2]
+    } else {
+        0.5 * (a[n / 2 - 1] + a[n / 2])
+    }
+}
+
+/// A term's estimate in the selected model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TermEstimate {
+    /// Term name.
+    pub term: String,
+    /// Parameter name (`pred_over_raw`, `cos4_exponent`, `flare`, `radial_k`, `gain_r`, `gain_b`).
+    pub parameter: String,
+    /// Estimate.
+    pub estimate: f64,
+    /// Standard error.
+    pub se: f64,
+    /// Share of the discrepancy (2 Σ ρ_H of ln(raw/pred) against perfect agreement) that
+    /// dropping this term from the selected model gives back.
+    pub explained: f64,
+}
+
+/// AIC and BIC of one candidate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    pub model: String,
+    pub n_params: usize,
+    pub aic: f64,
+    pub bic: f64,
+}
+
+/// The outcome of model selection for one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    /// Every candidate's fit.
+    pub fits: Vec<Fit>,
+    /// Index of the BIC's pick (the selected model).
+    pub bic_pick: usize,
+    /// Index of the AIC's pick.
+    pub aic_pick: usize,
+    /// AIC and BIC per candidate (same order as `fits`).
+    pub aic: Vec<f64>,
+    pub bic: Vec<f64>,
+    /// Common residual scale σ̂ (from the largest model).
+    pub sigma: f64,
+    /// Number of observations.
+    pub n: usize,
+    /// The selected model's term estimates.
+    pub terms: Vec<TermEstimate>,
+    /// Discrepancy before any model: 2 Σ ρ_H(y/σ̂).
+    pub discrepancy: f64,
+}
+
+impl Selection {
+    /// The selected (BIC) fit.
+    pub fn selected(&self) -> &Fit {
+        &self.fits[self.bic_pick]
+    }
+
+    /// Candidates with their criteria.
+    pub fn candidates(&self) -> Vec<Candidate> {
+        self.fits
+            .iter()
+            .enumerate()
+            .map(|(i, f)| Candidate { model: f.model.name(), n_params: f.model.n_params(), aic: self.aic[i], bic: self.bic[i] })
+            .collect()
+    }
+}
+
+/// Fits every candidate model to `obs` and selects by AIC and BIC (see the module doc).
+pub fn select_model(obs: &[TileObservation]) -> Result<Selection, ModelError> {
+    if obs.len() < MIN_OBSERVATIONS {
+        return Err(ModelError::TooFewObservations { have: obs.len(), need: MIN_OBSERVATIONS });
+    }
+    let candidates = Model::candidates();
+    let fits: Vec<Fit> = candidates.iter().map(|&m| fit_model(obs, m)).collect();
+    let full = fits.iter().max_by_key(|f| f.model.n_params()).map(|f| f.scale).unwrap_or(1e-12);
+    let sigma = full.max(1e-12);
+    let n = obs.len();
+    let aic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) + 2.0 * f.model.n_params() as f64).collect();
+    let bic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) + (n as f64).ln() * f.model.n_params() as f64).collect();
+    let argmin = |v: &[f64]| (0..v.len()).min_by(|&i, &j| v[i].total_cmp(&v[j]).then(i.cmp(&j))).unwrap_or(0);
+    let (aic_pick, bic_pick) = (argmin(&aic), argmin(&bic));
+    let discrepancy = 2.0 * obs.iter().map(|o| huber_rho(o.y / sigma)).sum::<f64>();
+    let selected = &fits[bic_pick];
+    let selected_loss = selected.loss(sigma);
+    let mut terms = Vec::new();
+    for t in selected.model.terms() {
+        let reduced = Model { mask: selected.model.mask & !(1 << t as u8) };
+        let reduced_loss = fit_model(obs, reduced).loss(sigma);
+        let explained = if discrepancy > 0.0 { ((reduced_loss - selected_loss) / discrepancy).max(0.0) } else { 0.0 };
+        let p = &selected.params;
+        let se = &selected.se;
+        match t {
+            Term::Scale => {
+                // pred/raw = 1/a; SE by the delta method.
+                let v = (-p[P_LN_A]).exp();
+                terms.push(TermEstimate { term: t.name().into(), parameter: "pred_over_raw".into(), estimate: v, se: v * se[P_LN_A], explained });
+            }
+            Term::Cos4 => terms.push(TermEstimate { term: t.name().into(), parameter: "cos4_exponent".into(), estimate: p[P_GAMMA], se: se[P_GAMMA], explained }),
+            Term::Flare => terms.push(TermEstimate { term: t.name().into(), parameter: "flare".into(), estimate: p[P_FLARE], se: se[P_FLARE], explained }),
+            Term::Radial => terms.push(TermEstimate { term: t.name().into(), parameter: "radial_k".into(), estimate: p[P_RADIAL], se: se[P_RADIAL], explained }),
+            Term::Channel => {
+                for (name, i) in [("gain_r", P_LN_GR), ("gain_b", P_LN_GB)] {
+                    let v = p[i].exp();
+                    terms.push(TermEstimate { term: t.name().into(), parameter: name.into(), estimate: v, se: v * se[i], explained });
+                }
+            }
+        }
+    }
+    Ok(Selection { fits, bic_pick, aic_pick, aic, bic, sigma, n, terms, discrepancy })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::{Array2, Array3};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A 180×120 frame of a smooth scene (gradient × ripple) with per-pixel geometry of a
+    /// 24 mm lens on a 36×24 mm sensor, and a raw frame made by the model with `truth` plus
+    /// 0.5 % Gaussian noise per pixel and channel.
+    fn frame(truth: [f64; N_PARAMS], seed: u64) -> Vec<TileObservation> {
+        let (h, w) = (120usize, 180usize);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 0.005).unwrap();
+        let px_mm = 36.0 / w as f64;
+        let ln_cos4 = Array2::from_shape_fn((h, w), |(y, x)| {
+            let (u, v) = ((x as f64 + 0.5 - w as f64 / 2.0) * px_mm, (y as f64 + 0.5 - h as f64 / 2.0) * px_mm);
+            let t = (u.hypot(v) / 24.0).atan();
+            4.0 * t.cos().ln()
+        });
+        let rho2 = Array2::from_shape_fn((h, w), |(y, x)| {
+            ((x as f64 + 0.5 - w as f64 / 2.0).powi(2) + (y as f64 + 0.5 - h as f64 / 2.0).powi(2)) / ((w as f64 / 2.0).powi(2) + (h as f64 / 2.0).powi(2))
+        });
+        let pred = Array3::from_shape_fn((h, w, 3), |(y, x, c)| {
+            let base = 0.15 + 0.5 * (1.0 - y as f64 / h as f64) + 0.1 * ((x as f64) / 9.0).sin();
+            base * [0.9, 1.0, 1.1][c]
+        });
+        let raw = Array3::from_shape_fn((h, w, 3), |(y, x, c)| {
+            let p = pred[(y, x, c)];
+            let m = model_factor(&truth, c, ln_cos4[(y, x)], rho2[(y, x)], 1.0 / p);
+            m * p * (1.0 + noise.sample(&mut rng))
+        });
+        let usable = Array2::from_elem((h, w), true);
+        tile_observations(pred.view(), raw.view(), usable.view(), ln_cos4.view(), rho2.view(), 8).unwrap()
+    }
+
+    fn check(truth: [f64; N_PARAMS], expected: Model, seed: u64) -> Selection {
+        let sel = select_model(&frame(truth, seed)).unwrap();
+        let fit = sel.selected();
+        assert_eq!(fit.model.name(), expected.name(), "BIC picked {} for truth {truth:?}; candidates {:?}", fit.model.name(), sel.candidates());
+        for &p in &expected.free() {
+            let z = (fit.params[p] - truth[p]) / fit.se[p];
+            // Recovery within 3 SE (the tile-centroid approximation adds a small bias on top
+            // of the noise; the integration tests hold the dataset's cases to 2 SE).
+            assert!(z.abs() < 3.0, "param {p}: {} ± {} vs truth {}", fit.params[p], fit.se[p], truth[p]);
+        }
+        sel
+    }
+
+    #[test]
+    fn clean_frame_selects_m0_and_recovers_the_scale() {
+        let mut t = [0.0; N_PARAMS];
+        t[P_LN_A] = (1.0f64 / 1.14).ln();
+        let sel = check(t, Model::of(&[Term::Scale]), 1);
+        let s = &sel.terms[0];
+        assert_eq!(s.parameter, "pred_over_raw");
+        assert!((s.estimate - 1.14).abs() < 3.0 * s.se, "{s:?}");
+        assert!(s.explained > 0.99, "a pure scale explains all: {s:?}");
+    }
+
+    #[test]
+    fn each_single_fault_selects_exactly_its_term() {
+        let cases: [(usize, f64, Term); 4] = [(P_GAMMA, 1.0, Term::Cos4), (P_FLARE, 0.02, Term::Flare), (P_RADIAL, 0.15, Term::Radial), (P_LN_GR, 0.05, Term::Channel)];
+        for (i, (p, v, term)) in cases.into_iter().enumerate() {
+            let mut t = [0.0; N_PARAMS];
+            t[p] = v;
+            if term == Term::Channel {
+                t[P_LN_GB] = -0.04;
+            }
+            check(t, Model::of(&[Term::Scale, term]), 10 + i as u64);
+        }
+    }
+
+    #[test]
+    fn names_follow_the_nested_chain() {
+        assert_eq!(Model::of(&[Term::Scale]).name(), "M0");
+        assert_eq!(Model::of(&[Term::Scale, Term::Cos4, Term::Flare]).name(), "M2");
+        assert_eq!(Model::of(&[Term::Scale, Term::Flare]).name(), "M0+flare");
+        assert_eq!(Model::chain().last().unwrap().n_params(), 6);
+        assert_eq!(Model::candidates().len(), 16);
+    }
+
+    #[test]
+    fn robust_loss_ignores_a_few_outlier_tiles() {
+        let mut t = [0.0; N_PARAMS];
+        t[P_LN_A] = 0.1;
+        let mut obs = frame(t, 3);
+        for o in obs.iter_mut().step_by(37) {
+            o.y += 1.0; // a few tiles with a foreign object
+        }
+        let sel = select_model(&obs).unwrap();
+        let fit = sel.selected();
+        assert!((fit.params[P_LN_A] - 0.1).abs() < 0.003, "{}", fit.params[P_LN_A]);
+    }
+
+    #[test]
+    fn too_few_observations_is_an_error() {
+        let o = TileObservation { y: 0.0, channel: 1, ln_cos4: 0.0, rho2: 0.0, var_ln_cos4: 0.0, cov_ln_cos4_rho2: 0.0, inv_mean_pred: 1.0 };
+        assert!(matches!(select_model(&vec![o; 5]), Err(ModelError::TooFewObservations { .. })));
+    }
+}
