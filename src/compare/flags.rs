@@ -25,6 +25,8 @@ pub enum FlagKind {
     WhiteLevelGuessed,
     /// The ratio map has structure: prediction and raw frame are not aligned.
     Misaligned,
+    /// The stated input uncertainties (uncertainty budget) explain the disagreement.
+    WithinUncertainty,
 }
 
 impl FlagKind {
@@ -39,6 +41,7 @@ impl FlagKind {
             Self::ExifMissing => "exif_missing",
             Self::WhiteLevelGuessed => "white_level_guessed",
             Self::Misaligned => "misaligned",
+            Self::WithinUncertainty => "within_uncertainty",
         }
     }
 
@@ -52,6 +55,7 @@ impl FlagKind {
             Self::LensDefaultsUsed => "Lens transmission T, vignetting f_v and off-axis angle θ are ISO 12232 defaults (0.9, 0.98, 10°), not measured for this lens; real lenses differ by several percent.",
             Self::ExifMissing => "An exposure setting was missing from the raw file's EXIF and came from the manifest instead.",
             Self::WhiteLevelGuessed => "The raw white level was not in the file and was guessed; saturation and normalisation depend on it.",
+            Self::WithinUncertainty => "The ratio lies inside the 95 % interval of the uncertainty budget: the stated uncertainties of the meter, the EXIF rounding of shutter and aperture, default lens factors, the white level, HDRI clipping and the measurement's own noise explain the disagreement without any fault.",
             Self::Misaligned => "The prediction matches the raw frame better after a shift: the view (yaw/pitch/roll, lens) in the manifest does not match where the camera pointed.",
         }
     }

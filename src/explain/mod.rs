@@ -4,3 +4,4 @@
 //! Both are pure maths on arrays; the harness gathers their inputs per frame.
 
 pub mod models;
+pub mod budget;
