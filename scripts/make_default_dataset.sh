@@ -31,4 +31,10 @@ common=(--height 512 --quiet)
 "$LUX" synth --quiet --hdri "$SHARED/data/hdri/polyhaven-1k/royal_esplanade_1k.hdr" --lux 20000 --id polyhaven-royal-esplanade --seed 15 "${FRAMES[@]}" -o "$OUT/polyhaven-royal-esplanade"
 # 6. Real HDRI (CC0), meter reading 8 % high, class B meter. Expected: ratio 1.08, meter_precision.
 "$LUX" synth --quiet --hdri "$SHARED/data/hdri/polyhaven-1k/venice_sunset_1k.hdr" --lux 5000 --meter-error 0.08 --meter-class B --id polyhaven-venice-sunset --seed 16 "${FRAMES[@]}" -o "$OUT/polyhaven-venice-sunset"
+# 7. Natural vignetting: the frames fall off as cos⁴θ per pixel (θ off the optical axis), which the
+#    constant-q ISO model does not include. Expected: the explanatory model M0+cos4, γ = 1.
+"$LUX" synth "${common[@]}" --scene gradient --id vignetting-cos4 --vignetting --seed 17 "${FRAMES[@]}" -o "$OUT/vignetting-cos4"
+# 8. Veiling glare: H_f = 0.012 lx·s on every pixel (0.0154 of saturation at ISO 100, +2.5 to +8 % on
+#    this sky). Expected: the explanatory model M0+flare, b = H_f · S / 78.
+"$LUX" synth "${common[@]}" --scene gradient --id flare --flare 0.012 --seed 18 "${FRAMES[@]}" -o "$OUT/flare"
 du -sh "$OUT"

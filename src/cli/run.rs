@@ -44,6 +44,12 @@ pub struct Args {
     /// Skip per-frame plots (faster; run-level plots and the report are still written).
     #[arg(long)]
     pub no_plots: bool,
+    /// Skip the explanation stage (model selection and uncertainty budget).
+    #[arg(long)]
+    pub no_explain: bool,
+    /// Monte Carlo samples of the uncertainty budget (seeded by `--seed`).
+    #[arg(long, default_value_t = crate::harness::DEFAULT_MC_SAMPLES)]
+    pub mc_samples: usize,
 }
 
 fn parse_tier(s: &str) -> Result<Tier, String> {
@@ -118,6 +124,8 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
         compare: crate::compare::CompareOptions { bootstrap_samples: args.bootstrap, seed: args.seed, ..Default::default() },
         plots: !args.no_plots,
         out_dir: out_dir.clone(),
+        explain: !args.no_explain,
+        mc_samples: args.mc_samples,
     };
     let progress = if global.quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -148,6 +156,8 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
     parameters.insert("noise_floor".into(), serde_json::json!(opts.compare.noise_floor));
     parameters.insert("convention".into(), serde_json::json!("saturation_based_speed"));
     parameters.insert("demosaic".into(), serde_json::json!("superpixel"));
+    parameters.insert("explain".into(), serde_json::json!(opts.explain));
+    parameters.insert("mc_samples".into(), serde_json::json!(opts.mc_samples));
     if let Some((i, n)) = args.shard {
         parameters.insert("shard".into(), serde_json::json!(format!("{i}/{n}")));
     }

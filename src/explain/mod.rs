@@ -1,7 +1,127 @@
 //! Explaining each disagreement: which fault explains the ratio map ([`models`]) and whether
 //! the stated input uncertainties alone explain the ratio ([`budget`]).
 //!
-//! Both are pure maths on arrays; the harness gathers their inputs per frame.
+//! Both are pure maths on arrays; [`explain_models`] and [`budget::run_budget`] are what the
+//! harness calls per frame, and [`Explanation`] is what the reports carry.
 
-pub mod models;
 pub mod budget;
+pub mod models;
+
+use ndarray::{Array2, ArrayView2, ArrayView3};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::CameraModel;
+pub use budget::{Budget, BudgetInputs, ClippedRatio, Contribution};
+pub use models::{select_model, Candidate, Model, ModelError, Selection, Term, TermEstimate, TileObservation};
+
+/// Tile side (pixels of the developed frame) of the model fit's observations.
+pub const MODEL_TILE: usize = 8;
+
+/// What the explanation stage found for one frame (in `summary.json` and `results.csv`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Explanation {
+    /// Model selected by BIC (`M0`, `M0+flare`, … `M4`).
+    pub model: Option<String>,
+    /// Model the AIC picks.
+    pub model_aic: Option<String>,
+    /// AIC and BIC of the selected model.
+    pub aic: Option<f64>,
+    pub bic: Option<f64>,
+    /// Tile × channel observations (the effective n).
+    pub n_observations: usize,
+    /// Common residual scale of ln(raw/pred) (Huber, from the largest model).
+    pub sigma: Option<f64>,
+    /// Design effect of the residuals' spatial correlation (n_eff = n_observations / deff).
+    pub design_effect: Option<f64>,
+    /// Share of the discrepancy the selected model explains.
+    pub explained: Option<f64>,
+    /// Selected model's term estimates with SE and explained share.
+    pub terms: Vec<TermEstimate>,
+    /// Every candidate's AIC and BIC.
+    pub candidates: Vec<Candidate>,
+    /// Why the models could not be fitted.
+    pub model_error: Option<String>,
+    /// The uncertainty budget.
+    pub budget: Option<Budget>,
+}
+
+impl Explanation {
+    /// The selected model's estimate and SE of `parameter` (e.g. `flare`), if it has the term.
+    pub fn estimate(&self, parameter: &str) -> Option<(f64, f64)> {
+        self.terms.iter().find(|t| t.parameter == parameter).map(|t| (t.estimate, t.se))
+    }
+}
+
+/// Per-pixel geometry of the models: ln cos⁴θ (θ off the optical axis, from
+/// [`CameraModel::off_axis_angle`]; NaN outside the field) and ρ² (squared distance from the
+/// frame centre over the squared half diagonal), at pixel centres.
+pub fn geometry_maps(camera: &CameraModel) -> (Array2<f64>, Array2<f64>) {
+    let (h, w) = (camera.height, camera.width);
+    let (cx, cy) = (w as f64 / 2.0, h as f64 / 2.0);
+    let half_diag2 = cx * cx + cy * cy;
+    let ln_cos4 = Array2::from_shape_fn((h, w), |(y, x)| camera.off_axis_angle(x as f64 + 0.5, y as f64 + 0.5).map_or(f64::NAN, |t| 4.0 * t.cos().ln()));
+    let rho2 = Array2::from_shape_fn((h, w), |(y, x)| ((x as f64 + 0.5 - cx).powi(2) + (y as f64 + 0.5 - cy).powi(2)) / half_diag2);
+    (ln_cos4, rho2)
+}
+
+/// Fits and selects the explanatory models for one frame, and returns the log2 residual map
+/// `log2(model(pred) / raw)` of luminance after the selected model (NaN where not usable).
+///
+/// `pred`, `raw`: (h, w, 3) channel maps in saturation units; `usable`: pixels with no
+/// saturated channel and every channel above the noise floor; `weights`: luminance weights.
+pub fn explain_models(
+    pred: ArrayView3<'_, f64>,
+    raw: ArrayView3<'_, f64>,
+    usable: ArrayView2<'_, bool>,
+    camera: &CameraModel,
+    weights: [f64; 3],
+) -> Result<(Selection, Array2<f64>), ModelError> {
+    let (ln_cos4, rho2) = geometry_maps(camera);
+    if ln_cos4.dim() != usable.dim() {
+        return Err(ModelError::Shape(format!("camera {}×{} vs frame {:?}", camera.width, camera.height, usable.dim())));
+    }
+    let obs = models::tile_observations(pred, raw, usable, ln_cos4.view(), rho2.view(), MODEL_TILE)?;
+    let selection = select_model(&obs)?;
+    let params = selection.selected().params;
+    let residual = Array2::from_shape_fn(usable.dim(), |(y, x)| {
+        if !usable[(y, x)] || !ln_cos4[(y, x)].is_finite() {
+            return f64::NAN;
+        }
+        let (mut m, mut r) = (0.0, 0.0);
+        for c in 0..3 {
+            let p = pred[(y, x, c)];
+            m += weights[c] * models::model_factor(&params, c, ln_cos4[(y, x)], rho2[(y, x)], 1.0 / p) * p;
+            r += weights[c] * raw[(y, x, c)];
+        }
+        if m > 0.0 && r > 0.0 {
+            (m / r).log2()
+        } else {
+            f64::NAN
+        }
+    });
+    Ok((selection, residual))
+}
+
+/// The [`Explanation`] record of a selection (and budget).
+pub fn explanation(selection: Result<&Selection, &ModelError>, budget: Option<Budget>) -> Explanation {
+    match selection {
+        Ok(s) => {
+            let fit = s.selected();
+            Explanation {
+                model: Some(fit.model.name()),
+                model_aic: Some(s.fits[s.aic_pick].model.name()),
+                aic: Some(s.aic[s.bic_pick]),
+                bic: Some(s.bic[s.bic_pick]),
+                n_observations: s.n,
+                sigma: Some(s.sigma),
+                design_effect: Some(s.design_effect),
+                explained: Some(s.explained()),
+                terms: s.terms.clone(),
+                candidates: s.candidates(),
+                model_error: None,
+                budget,
+            }
+        }
+        Err(e) => Explanation { model_error: Some(e.to_string()), budget, ..Default::default() },
+    }
+}

@@ -35,8 +35,13 @@
 //!
 //! **Selection.** Robust AIC of Ronchetti (1985, *Statist. Probab. Lett.* 3, 21–23):
 //! `AIC = 2 Σ ρ_H(r_i / σ̂) + 2p`, with σ̂ the residual scale of the largest model so that
-//! every model is judged on the same scale; the BIC uses `p ln n` (Machado 1993). The model
-//! picked is the BIC's (large n: the AIC tends to keep spurious terms); both are reported.
+//! every model is judged on the same scale; the BIC uses `p ln n` (Machado 1993). Residuals of
+//! neighbouring tiles are still correlated, so the loss is divided by the design effect deff
+//! ([`design_effect`], from the largest model's residual correlations) and n_eff = n / deff
+//! replaces n; standard errors are inflated by √deff. A candidate whose extra terms change the
+//! prediction by less than [`MIN_TERM_EFFECT`] (1 %) everywhere is not eligible: it is the
+//! simpler model within what the comparison resolves. The model picked is the BIC's (large n:
+//! the AIC tends to keep spurious terms); both are reported.
 
 use ndarray::{ArrayView2, ArrayView3};
 use serde::{Deserialize, Serialize};
@@ -172,6 +177,8 @@ pub struct TileObservation {
     pub cov_ln_cos4_rho2: f64,
     /// 1 / mean(P_c): the flare term's multiplier.
     pub inv_mean_pred: f64,
+    /// Tile row and column (for the residuals' spatial correlation).
+    pub tile: (usize, usize),
 }
 
 /// Errors of the model fit.
@@ -242,6 +249,7 @@ pub fn tile_observations(
                         var_ln_cos4: (s[4] / s[1] - l * l).max(0.0),
                         cov_ln_cos4_rho2: s[5] / s[1] - l * r,
                         inv_mean_pred: n as f64 / s[1],
+                        tile: (ty / tile, tx / tile),
                     });
                 }
             }
@@ -323,6 +331,59 @@ pub fn mad_scale(r: &[f64]) -> f64 {
     (1.4826 * m).max(1e-12)
 }
 
+/// Design effect of correlated residuals: the factor by which they carry less information
+/// than as many independent observations. From the lag-one correlations of the residuals
+/// between horizontally (ρx) and vertically (ρy) adjacent tiles of the same channel and between
+/// the channels of one tile (ρc), each clamped to [0, 0.95]:
+/// `deff = (1+ρx)/(1−ρx) · (1+ρy)/(1−ρy) · (1+2ρc)` (separable AR(1) field, Bayley & Hammersley
+/// 1946 effective n; equicorrelated channels), capped so that n/deff ≥ 2 p.
+pub fn design_effect(obs: &[TileObservation], residuals: &[f64], n_params: usize) -> f64 {
+    use std::collections::HashMap;
+    let index: HashMap<(usize, usize, usize), f64> = obs.iter().zip(residuals).filter(|(_, r)| r.is_finite()).map(|(o, &r)| ((o.tile.0, o.tile.1, o.channel), r)).collect();
+    let var: f64 = index.values().map(|r| r * r).sum::<f64>() / index.len().max(1) as f64;
+    if !(var > 0.0) {
+        return 1.0;
+    }
+    let corr = |pairs: &mut dyn Iterator<Item = (f64, f64)>| -> f64 {
+        let (mut s, mut n) = (0.0, 0usize);
+        for (a, b) in pairs {
+            s += a * b;
+            n += 1;
+        }
+        if n == 0 {
+            0.0
+        } else {
+            (s / n as f64 / var).clamp(0.0, 0.95)
+        }
+    };
+    let rx = corr(&mut index.iter().filter_map(|(&(y, x, c), &r)| index.get(&(y, x + 1, c)).map(|&q| (r, q))));
+    let ry = corr(&mut index.iter().filter_map(|(&(y, x, c), &r)| index.get(&(y + 1, x, c)).map(|&q| (r, q))));
+    let rc = corr(&mut index.iter().filter_map(|(&(y, x, c), &r)| index.get(&(y, x, (c + 1) % 3)).map(|&q| (r, q))));
+    let deff = (1.0 + rx) / (1.0 - rx) * (1.0 + ry) / (1.0 - ry) * (1.0 + 2.0 * rc);
+    let cap = (obs.len() as f64 / (2.0 * n_params.max(1) as f64)).max(1.0);
+    deff.clamp(1.0, cap)
+}
+
+/// The largest relative change of the prediction a term of `fit` makes over the frame's
+/// observations (for the relevance rule of [`select_model`]).
+pub fn term_effect(fit: &Fit, obs: &[TileObservation], term: Term) -> f64 {
+    let p = &fit.params;
+    let max = |f: &dyn Fn(&TileObservation) -> f64| obs.iter().map(|o| f(o).abs()).filter(|v| v.is_finite()).fold(0.0, f64::max);
+    match term {
+        Term::Scale => p[P_LN_A].abs(),
+        Term::Cos4 => max(&|o| p[P_GAMMA] * o.ln_cos4),
+        Term::Flare => max(&|o| (1.0 + p[P_FLARE] * o.inv_mean_pred * (-p[P_LN_A]).exp()).ln()),
+        Term::Radial => max(&|o| (1.0 + p[P_RADIAL] * o.rho2).ln()),
+        Term::Channel => p[P_LN_GR].abs().max(p[P_LN_GB].abs()),
+    }
+}
+
+/// A term must change the prediction by at least this much (relative) somewhere in the frame
+/// to count: smaller terms are below what the comparison resolves in practice (the demosaic's
+/// site offsets and the view's resampling make per-mille structure) and the simpler model is
+/// kept.
+pub const MIN_TERM_EFFECT: f64 = 0.01;
+
 /// One fitted model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fit {
@@ -336,6 +397,8 @@ pub struct Fit {
     pub residuals: Vec<f64>,
     /// The fit's own Huber scale.
     pub scale: f64,
+    /// Design effect of its residuals ([`design_effect`]); the SEs include √deff.
+    pub design_effect: f64,
     /// Whether the iteration converged.
     pub converged: bool,
 }
@@ -414,7 +477,11 @@ pub fn fit_model(obs: &[TileObservation], model: Model) -> Fit {
             }
         }
     }
-    Fit { model, params, se, residuals: r, scale, converged }
+    let deff = design_effect(obs, &r, free.len());
+    for v in se.iter_mut() {
+        *v *= deff.sqrt();
+    }
+    Fit { model, params, se, residuals: r, scale, design_effect: deff, converged }
 }
 
 fn normal_equations(obs: &[TileObservation], params: &[f64; N_PARAMS], r: &[f64], s: f64, free: &[usize]) -> (Vec<Vec<f64>>, Vec<f64>) {
@@ -495,8 +562,9 @@ pub struct TermEstimate {
     pub estimate: f64,
     /// Standard error.
     pub se: f64,
-    /// Share of the discrepancy (2 Σ ρ_H of ln(raw/pred) against perfect agreement) that
-    /// dropping this term from the selected model gives back.
+    /// Unique share: the part of the discrepancy (2 Σ ρ_H of ln(raw/pred) against perfect
+    /// agreement) that dropping this term from the selected model (and refitting) gives back.
+    /// Correlated terms share the rest, so the shares need not add up to the model's total.
     pub explained: f64,
 }
 
@@ -525,10 +593,23 @@ pub struct Selection {
     pub sigma: f64,
     /// Number of observations.
     pub n: usize,
+    /// Design effect of the largest model's residuals; n / deff is the effective n.
+    pub design_effect: f64,
     /// The selected model's term estimates.
     pub terms: Vec<TermEstimate>,
     /// Discrepancy before any model: 2 Σ ρ_H(y/σ̂).
     pub discrepancy: f64,
+}
+
+impl Selection {
+    /// Share of the discrepancy the selected model explains: 1 − loss / discrepancy.
+    pub fn explained(&self) -> f64 {
+        if self.discrepancy > 0.0 {
+            (1.0 - self.selected().loss(self.sigma) / self.discrepancy).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
 }
 
 impl Selection {
@@ -554,12 +635,17 @@ pub fn select_model(obs: &[TileObservation]) -> Result<Selection, ModelError> {
     }
     let candidates = Model::candidates();
     let fits: Vec<Fit> = candidates.iter().map(|&m| fit_model(obs, m)).collect();
-    let full = fits.iter().max_by_key(|f| f.model.n_params()).map(|f| f.scale).unwrap_or(1e-12);
-    let sigma = full.max(1e-12);
+    let full = fits.iter().max_by_key(|f| f.model.n_params()).expect("16 candidates");
+    let sigma = full.scale.max(1e-12);
+    let deff = full.design_effect;
     let n = obs.len();
-    let aic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) + 2.0 * f.model.n_params() as f64).collect();
-    let bic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) + (n as f64).ln() * f.model.n_params() as f64).collect();
-    let argmin = |v: &[f64]| (0..v.len()).min_by(|&i, &j| v[i].total_cmp(&v[j]).then(i.cmp(&j))).unwrap_or(0);
+    let n_eff = n as f64 / deff;
+    // Correlated residuals: the log-likelihood of n observations carries the information of
+    // n/deff independent ones.
+    let aic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) / deff + 2.0 * f.model.n_params() as f64).collect();
+    let bic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) / deff + n_eff.ln() * f.model.n_params() as f64).collect();
+    let eligible: Vec<bool> = fits.iter().map(|f| f.model.terms().iter().filter(|&&t| t != Term::Scale).all(|&t| term_effect(f, obs, t) >= MIN_TERM_EFFECT)).collect();
+    let argmin = |v: &[f64]| (0..v.len()).filter(|&i| eligible[i]).min_by(|&i, &j| v[i].total_cmp(&v[j]).then(i.cmp(&j))).unwrap_or(0);
     let (aic_pick, bic_pick) = (argmin(&aic), argmin(&bic));
     let discrepancy = 2.0 * obs.iter().map(|o| huber_rho(o.y / sigma)).sum::<f64>();
     let selected = &fits[bic_pick];
@@ -588,7 +674,7 @@ pub fn select_model(obs: &[TileObservation]) -> Result<Selection, ModelError> {
             }
         }
     }
-    Ok(Selection { fits, bic_pick, aic_pick, aic, bic, sigma, n, terms, discrepancy })
+    Ok(Selection { fits, bic_pick, aic_pick, aic, bic, sigma, n, design_effect: deff, terms, discrepancy })
 }
 
 #[cfg(test)]
@@ -689,7 +775,7 @@ mod tests {
 
     #[test]
     fn too_few_observations_is_an_error() {
-        let o = TileObservation { y: 0.0, channel: 1, ln_cos4: 0.0, rho2: 0.0, var_ln_cos4: 0.0, cov_ln_cos4_rho2: 0.0, inv_mean_pred: 1.0 };
+        let o = TileObservation { y: 0.0, channel: 1, ln_cos4: 0.0, rho2: 0.0, var_ln_cos4: 0.0, cov_ln_cos4_rho2: 0.0, inv_mean_pred: 1.0, tile: (0, 0) };
         assert!(matches!(select_model(&vec![o; 5]), Err(ModelError::TooFewObservations { .. })));
     }
 }

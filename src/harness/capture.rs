@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use ndarray::{Array2, ArrayView2, Axis};
+use ndarray::{Array2, Array3, ArrayView2, Axis};
 
 use super::{load_frame, thresholds as th, LoadedFrame, RunOptions};
 use crate::compare::{self, flags, Flag};
@@ -24,6 +24,8 @@ struct Panorama {
     ev_lagarde2016: Result<f64, String>,
     ev_exact: Result<f64, String>,
     flags: Vec<Flag>,
+    /// Share of E_v carried by the clipped plateau, when `clipped_hdri` was raised.
+    plateau_share: Option<f64>,
 }
 
 impl Panorama {
@@ -81,7 +83,34 @@ fn load_panorama(capture: &Capture) -> Result<Panorama, String> {
     let mut flags = Vec::new();
     flags.extend(flags::sun_unresolved(luminance.view(), &IlluminanceMethod::Exact.row_weights(h, wd), th::SUN_PIXELS, th::SUN_SHARE));
     flags.extend(flags::clipped_hdri(image.pixels.view(), luminance.view(), th::PLATEAU_PIXELS, th::PLATEAU_CONTRAST));
-    Ok(Panorama { image, ev_lagarde2016, ev_exact, flags })
+    let plateau_share = flags.iter().any(|f| f.kind == compare::FlagKind::ClippedHdri).then(|| plateau_share(&image, luminance.view()));
+    Ok(Panorama { image, ev_lagarde2016, ev_exact, flags, plateau_share })
+}
+
+/// Share of the upper-hemisphere illuminance (exact row weights) carried by the pixels at a
+/// channel's maximum: the clipped plateau, for the uncertainty budget's `hdri_clipping` input.
+fn plateau_share(image: &Image, luminance: ArrayView2<'_, f32>) -> f64 {
+    let (h, w) = luminance.dim();
+    let weights = IlluminanceMethod::Exact.row_weights(h, w);
+    let mut max = [f32::NEG_INFINITY; 3];
+    for px in image.pixels.outer_iter().flat_map(|row| row.outer_iter().map(|p| [p[0], p[1], p[2]]).collect::<Vec<_>>()) {
+        for c in 0..3 {
+            max[c] = max[c].max(px[c]);
+        }
+    }
+    let (mut plateau, mut total) = (0.0, 0.0);
+    for ((y, x), &l) in luminance.indexed_iter() {
+        let e = weights[y] * (l as f64).max(0.0);
+        total += e;
+        if (0..3).any(|c| image.pixels[(y, x, c)] >= max[c]) {
+            plateau += e;
+        }
+    }
+    if total > 0.0 {
+        plateau / total
+    } else {
+        0.0
+    }
 }
 
 fn check_capture_inner(capture: &Capture, opts: &RunOptions) -> Result<Vec<ResultRow>, String> {
@@ -249,7 +278,7 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
         };
         let scale = capture.spec.lux / e_v;
         row.scale = Some(scale);
-        let (pred, pred_saturated) = expose_view(&view, gain * scale, offset, w);
+        let (pred, pred_saturated, pred_rgb) = expose_view(&view, gain * scale, offset, w);
         let metrics = compare::compare_frames(pred.view(), loaded.luminance.view(), valid.view(), pred_saturated.view(), loaded.saturated.view(), &opts.compare)
             .map_err(|e| format!("{}: {e}", frame.raw.display()))?;
         let ratio_map = compare::metrics::log2_ratio_map(pred.view(), loaded.luminance.view(), valid.view(), pred_saturated.view(), loaded.saturated.view(), opts.compare.noise_floor);
@@ -258,6 +287,32 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
         fl.extend(flags::meter_precision(metrics.clipped_ratio, capture.spec.meter_class));
         let both_saturated = &pred_saturated | &loaded.saturated;
         fl.extend(misalignment(pred.view(), loaded.luminance.view(), valid.view(), both_saturated.view(), opts.compare.noise_floor));
+        let mut residual_map = None;
+        if opts.explain {
+            let usable = comparable_channels(&pred_rgb, &loaded.rgb, &valid, &pred_saturated, &loaded.saturated, opts.compare.noise_floor);
+            let fitted = crate::explain::explain_models(pred_rgb.view(), loaded.rgb.view(), usable.view(), &setup.camera, w);
+            let budget_inputs = crate::explain::BudgetInputs {
+                meter_bound: capture.spec.meter_class.map(|c| c.bound()),
+                exposure_time: setup.exposure.exposure_time,
+                f_number: setup.exposure.f_number,
+                lens_defaults: [frame.lens.transmission.is_none(), frame.lens.vignetting.is_none(), frame.lens.off_axis_deg.is_none()],
+                white_level_guessed: loaded.white_level_guessed,
+                hdri_plateau_share: pano.plateau_share,
+                bootstrap_ci: Some((metrics.ci_low, metrics.ci_high)),
+            };
+            let ratio = crate::explain::ClippedRatio::new(pred.iter().zip(valid.iter()).filter(|(_, &v)| v).map(|(&p, _)| p));
+            let seed = mix_seed(opts.compare.seed, &capture.spec.id, index, mi);
+            let budget = crate::explain::budget::run_budget(&crate::explain::budget::budget_inputs(&budget_inputs), &ratio, opts.mc_samples, seed);
+            fl.extend(crate::explain::budget::within_uncertainty(metrics.clipped_ratio, &budget));
+            let explanation = match &fitted {
+                Ok((selection, residual)) => {
+                    residual_map = Some(residual.clone());
+                    crate::explain::explanation(Ok(selection), Some(budget))
+                }
+                Err(e) => crate::explain::explanation(Err(e), Some(budget)),
+            };
+            row.explain = Some(explanation);
+        }
         fl.sort_by_key(|f| f.kind);
         fl.dedup_by_key(|f| f.kind);
         let tier = metrics.tier();
@@ -276,6 +331,9 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
         row.flags = fl;
         if opts.plots && mi == 0 {
             plot_files = write_frame_plots(opts, &capture.spec.id, index, method, &pred, &loaded.luminance, &valid, &ratio_map).map_err(|e| e.to_string())?;
+            if let Some(explain) = &row.explain {
+                plot_files.extend(write_explain_plots(opts, &capture.spec.id, index, method, explain, residual_map.as_ref()).map_err(|e| e.to_string())?);
+            }
         }
         row.plots = plot_files.clone();
         rows.push(row);
@@ -286,22 +344,50 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
 /// The predicted frame: each channel's normalised exposure `k·RGB + offset` (ISO 12232:2019
 /// §6.2, [`CameraExposure::luminance_gain`]) clipped at 1.0 as the sensor clips it, reduced to
 /// luminance with the panorama's weights; and where any channel saturated.
-fn expose_view(view: &Image, k: f64, offset: f64, weights: [f64; 3]) -> (Array2<f64>, Array2<bool>) {
+/// Also returns the clipped channels (h, w, 3) for the explanatory models.
+fn expose_view(view: &Image, k: f64, offset: f64, weights: [f64; 3]) -> (Array2<f64>, Array2<bool>, Array3<f64>) {
     let (h, w, _) = view.pixels.dim();
     let mut lum = Array2::zeros((h, w));
     let mut sat = Array2::from_elem((h, w), false);
+    let mut rgb = Array3::zeros((h, w, 3));
     for ((y, x), l) in lum.indexed_iter_mut() {
         let mut any = false;
         let mut acc = 0.0;
         for c in 0..3 {
             let v = k * view.pixels[(y, x, c)] as f64 + offset;
             any |= v >= 1.0;
+            rgb[(y, x, c)] = v.min(1.0);
             acc += weights[c] * v.min(1.0);
         }
         *l = acc;
         sat[(y, x)] = any;
     }
-    (lum, sat)
+    (lum, sat, rgb)
+}
+
+/// Pixels the explanatory models may use: valid, no channel saturated in either frame, and
+/// every channel of both above the noise floor.
+fn comparable_channels(pred: &Array3<f64>, raw: &Array3<f64>, valid: &Array2<bool>, pred_sat: &Array2<bool>, raw_sat: &Array2<bool>, floor: f64) -> Array2<bool> {
+    Array2::from_shape_fn(valid.dim(), |(y, x)| {
+        valid[(y, x)]
+            && !pred_sat[(y, x)]
+            && !raw_sat[(y, x)]
+            && (0..3).all(|c| {
+                let (p, r) = (pred[(y, x, c)], raw[(y, x, c)]);
+                p.is_finite() && r.is_finite() && p > floor && r > floor && p < 1.0 && r < 1.0
+            })
+    })
+}
+
+/// The budget's seed for one row: the run seed mixed with the capture id (FNV-1a), the frame
+/// and the method, so rows are independent and reproducible whatever the thread count.
+fn mix_seed(seed: u64, id: &str, frame: usize, method: usize) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ seed;
+    for b in id.bytes().chain(frame.to_le_bytes()).chain(method.to_le_bytes()) {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
 }
 
 /// Keeps pixels whose four neighbours are valid too: a pixel on the edge of the view (a
@@ -366,6 +452,31 @@ fn write_frame_plots(
     let title = format!("{capture_id} frame {frame}: log2(pred/raw), {}", method.name());
     files.extend(plots::render(&plots::RatioHeatMap::new(ratio_map.view(), title.clone()), &stem("ratio_map"))?);
     files.extend(plots::render(&plots::Log2Histogram::new(ratio_map.view(), title), &stem("log2_hist"))?);
+    Ok(files.iter().map(|p| relative_to(p, &opts.out_dir)).collect())
+}
+
+/// The tornado chart of the uncertainty budget and the residual ratio map after the selected
+/// model.
+fn write_explain_plots(
+    opts: &RunOptions,
+    capture_id: &str,
+    frame: usize,
+    method: IlluminanceMethod,
+    explain: &crate::explain::Explanation,
+    residual: Option<&Array2<f64>>,
+) -> Result<Vec<String>, crate::report::ReportError> {
+    let dir = opts.out_dir.join("plots");
+    let safe: String = capture_id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let stem = |what: &str| dir.join(format!("{safe}_f{frame}_{what}"));
+    let mut files = Vec::new();
+    if let Some(budget) = &explain.budget {
+        let title = format!("{capture_id} frame {frame}: uncertainty budget of pred/raw, {}", method.name());
+        files.extend(plots::render(&plots::Tornado::new(budget, title), &stem("budget_tornado"))?);
+    }
+    if let (Some(res), Some(model)) = (residual, &explain.model) {
+        let title = format!("{capture_id} frame {frame}: log2 residual after {model}, {}", method.name());
+        files.extend(plots::render(&plots::RatioHeatMap::new(res.view(), title), &stem("residual_map"))?);
+    }
     Ok(files.iter().map(|p| relative_to(p, &opts.out_dir)).collect())
 }
 

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use ndarray::{Array2, Axis};
+use ndarray::{Array2, Array3, Axis};
 
 use crate::photometry::Colourspace;
 
@@ -12,6 +12,8 @@ use crate::photometry::Colourspace;
 pub struct LoadedFrame {
     /// Luminance (sRGB weights of the developed linear RGB), 1.0 = white level.
     pub luminance: Array2<f64>,
+    /// The developed linear sRGB channels (h, w, 3), 1.0 = white level.
+    pub rgb: Array3<f64>,
     /// Pixels where any CFA site reached the white level.
     pub saturated: Array2<bool>,
     /// EXIF f-number.
@@ -50,8 +52,10 @@ pub fn load_frame(path: &Path) -> Result<LoadedFrame, String> {
     let sensor_mm = sensor_size(m, wd, h);
     let mut warnings = dev.warnings.clone();
     warnings.extend(m.warnings.iter().cloned());
+    let rgb = dev.image.pixels.mapv(f64::from);
     Ok(LoadedFrame {
         luminance,
+        rgb,
         saturated: dev.saturated,
         f_number: m.f_number.map(|r| r.value()),
         exposure_time: m.exposure_time.map(|r| r.value()),

@@ -19,6 +19,9 @@ use serde::Serialize;
 use crate::compare::{CompareOptions, Tier};
 use crate::photometry::IlluminanceMethod;
 
+/// Default Monte Carlo sample count of the uncertainty budget.
+pub const DEFAULT_MC_SAMPLES: usize = 2000;
+
 /// Settings of a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunOptions {
@@ -32,6 +35,10 @@ pub struct RunOptions {
     pub plots: bool,
     /// Folder the run writes into (plots go to `plots/` inside it).
     pub out_dir: PathBuf,
+    /// Fit the explanatory models and run the uncertainty budget ([`crate::explain`]).
+    pub explain: bool,
+    /// Monte Carlo samples of the uncertainty budget (seeded by `compare.seed`).
+    pub mc_samples: usize,
 }
 
 impl Default for RunOptions {
@@ -42,6 +49,8 @@ impl Default for RunOptions {
             compare: CompareOptions::default(),
             plots: true,
             out_dir: PathBuf::from("reports/run"),
+            explain: true,
+            mc_samples: DEFAULT_MC_SAMPLES,
         }
     }
 }

@@ -42,14 +42,43 @@ struct CsvRow<'a> {
     sources: Option<&'a str>,
     manifest: &'a str,
     error: Option<&'a str>,
+    model: Option<&'a str>,
+    model_aic: Option<&'a str>,
+    model_aic_value: Option<f64>,
+    model_bic_value: Option<f64>,
+    model_n_obs: Option<usize>,
+    model_design_effect: Option<f64>,
+    model_explained: Option<f64>,
+    est_pred_over_raw: Option<f64>,
+    se_pred_over_raw: Option<f64>,
+    est_cos4_exponent: Option<f64>,
+    se_cos4_exponent: Option<f64>,
+    est_flare: Option<f64>,
+    se_flare: Option<f64>,
+    est_radial_k: Option<f64>,
+    se_radial_k: Option<f64>,
+    est_gain_r: Option<f64>,
+    se_gain_r: Option<f64>,
+    est_gain_b: Option<f64>,
+    se_gain_b: Option<f64>,
+    budget_low: Option<f64>,
+    budget_median: Option<f64>,
+    budget_high: Option<f64>,
+    budget_top_input: Option<&'a str>,
 }
 
 /// The CSV header, in column order.
-pub const CSV_COLUMNS: [&str; 32] = [
+pub const CSV_COLUMNS: [&str; 55] = [
     "capture_id", "frame", "method", "hdri", "raw", "lux_measured", "ev_lagarde2016", "ev_exact", "scale",
     "f_number", "exposure_time", "iso", "nd_stops", "q", "convention", "clipped_ratio", "log2_mean",
     "log2_median", "log2_mad", "log2_p05", "log2_p95", "ci_low", "ci_high", "frac_sat_pred", "frac_sat_raw",
     "tier", "verdict", "flags", "seconds", "sources", "manifest", "error",
+    // Explanation stage (docs/notes/explain.md): selected model, criteria, term estimates ± SE
+    // (empty when the term is not in the selected model), uncertainty budget.
+    "model", "model_aic", "model_aic_value", "model_bic_value", "model_n_obs", "model_design_effect",
+    "model_explained", "est_pred_over_raw", "se_pred_over_raw", "est_cos4_exponent", "se_cos4_exponent",
+    "est_flare", "se_flare", "est_radial_k", "se_radial_k", "est_gain_r", "se_gain_r", "est_gain_b", "se_gain_b",
+    "budget_low", "budget_median", "budget_high", "budget_top_input",
 ];
 
 /// Writes `rows` to `path` as CSV, atomically. Non-finite numbers are written empty.
@@ -58,6 +87,10 @@ pub fn write_results_csv(path: &Path, rows: &[ResultRow]) -> Result<(), ReportEr
     atomic_write(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         for r in rows {
+            let ex = r.explain.as_ref();
+            let est = |p: &str| ex.and_then(|e| e.estimate(p)).map(|v| v.0).filter(|x| x.is_finite());
+            let se = |p: &str| ex.and_then(|e| e.estimate(p)).map(|v| v.1).filter(|x| x.is_finite());
+            let budget = ex.and_then(|e| e.budget.as_ref());
             out.serialize(CsvRow {
                 capture_id: &r.capture_id,
                 frame: r.frame,
@@ -91,6 +124,29 @@ pub fn write_results_csv(path: &Path, rows: &[ResultRow]) -> Result<(), ReportEr
                 sources: r.sources.as_deref(),
                 manifest: &r.manifest,
                 error: r.error.as_deref(),
+                model: ex.and_then(|e| e.model.as_deref()),
+                model_aic: ex.and_then(|e| e.model_aic.as_deref()),
+                model_aic_value: finite(ex.and_then(|e| e.aic)),
+                model_bic_value: finite(ex.and_then(|e| e.bic)),
+                model_n_obs: ex.filter(|e| e.model.is_some()).map(|e| e.n_observations),
+                model_design_effect: finite(ex.and_then(|e| e.design_effect)),
+                model_explained: finite(ex.and_then(|e| e.explained)),
+                est_pred_over_raw: est("pred_over_raw"),
+                se_pred_over_raw: se("pred_over_raw"),
+                est_cos4_exponent: est("cos4_exponent"),
+                se_cos4_exponent: se("cos4_exponent"),
+                est_flare: est("flare"),
+                se_flare: se("flare"),
+                est_radial_k: est("radial_k"),
+                se_radial_k: se("radial_k"),
+                est_gain_r: est("gain_r"),
+                se_gain_r: se("gain_r"),
+                est_gain_b: est("gain_b"),
+                se_gain_b: se("gain_b"),
+                budget_low: finite(budget.map(|b| b.low)),
+                budget_median: finite(budget.map(|b| b.median)),
+                budget_high: finite(budget.map(|b| b.high)),
+                budget_top_input: budget.and_then(|b| b.contributions.first()).map(|c| c.input.as_str()),
             })
             .map_err(std::io::Error::other)?;
         }

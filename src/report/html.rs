@@ -168,6 +168,9 @@ pub fn write_report(path: &Path, run_dir: &Path, summary: &RunSummary) -> Result
             for flag in &r.flags {
                 let _ = write!(h, "<div class=\"flag\"><b>{}</b>: {} <br><span class=\"small\">{}</span></div>", flag.kind.name(), escape(&flag.evidence), escape(flag.kind.explanation()));
             }
+            if let Some(ex) = &r.explain {
+                explanation_html(&mut h, ex);
+            }
             for plot in r.plots.iter().filter(|p| p.ends_with(".png")) {
                 h.push_str(&inline_png(run_dir, plot, plot));
             }
@@ -184,6 +187,7 @@ pub fn write_report(path: &Path, run_dir: &Path, summary: &RunSummary) -> Result
         FlagKind::ExifMissing,
         FlagKind::WhiteLevelGuessed,
         FlagKind::Misaligned,
+        FlagKind::WithinUncertainty,
     ] {
         let _ = write!(h, "<div class=\"flag\"><b>{}</b>: {}</div>", kind.name(), escape(kind.explanation()));
     }
@@ -192,6 +196,49 @@ pub fn write_report(path: &Path, run_dir: &Path, summary: &RunSummary) -> Result
 }
 
 /// An id usable as an HTML anchor.
+/// The explanation block of a row: the selected model with its terms, the candidates' AIC/BIC
+/// and the uncertainty budget's inputs.
+fn explanation_html(h: &mut String, ex: &crate::explain::Explanation) {
+    h.push_str("<div class=\"explain\"><h4>Explanation</h4>");
+    match (&ex.model, &ex.model_error) {
+        (Some(model), _) => {
+            let _ = write!(
+                h,
+                "<p>Selected model (BIC): <b>{}</b> · AIC picks <b>{}</b> · explains {} % of the discrepancy · n = {} tile × channel observations, design effect {} (n_eff = {}) · σ(ln) = {}</p>",
+                escape(model),
+                escape(ex.model_aic.as_deref().unwrap_or("—")),
+                num(ex.explained.map(|v| 100.0 * v), 1),
+                ex.n_observations,
+                num(ex.design_effect, 2),
+                num(ex.design_effect.map(|d| ex.n_observations as f64 / d), 0),
+                sci(ex.sigma),
+            );
+            h.push_str("<table><tr><th class=\"l\">term</th><th class=\"l\">parameter</th><th>estimate</th><th>SE</th><th>unique share explained</th></tr>");
+            for t in &ex.terms {
+                let _ = write!(h, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{} %</td></tr>", escape(&t.term), escape(&t.parameter), num(Some(t.estimate), 5), num(Some(t.se), 5), num(Some(100.0 * t.explained), 1));
+            }
+            h.push_str("</table><details><summary class=\"small\">all candidates</summary><table><tr><th class=\"l\">model</th><th>params</th><th>AIC</th><th>BIC</th></tr>");
+            for c in &ex.candidates {
+                let _ = write!(h, "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", escape(&c.model), c.n_params, num(Some(c.aic), 1), num(Some(c.bic), 1));
+            }
+            h.push_str("</table></details>");
+        }
+        (None, Some(err)) => {
+            let _ = write!(h, "<p class=\"small\">No explanatory model: {}</p>", escape(err));
+        }
+        (None, None) => {}
+    }
+    if let Some(b) = &ex.budget {
+        let _ = write!(h, "<p>Uncertainty budget: pred/raw explained by the stated inputs <b>{} – {}</b> (median {}, 95 %, {} Monte Carlo samples, seed {})</p>", num(Some(b.low), 4), num(Some(b.high), 4), num(Some(b.median), 4), b.samples, b.seed);
+        h.push_str("<table><tr><th class=\"l\">input</th><th>low</th><th>high</th><th class=\"l\">what</th></tr>");
+        for c in &b.contributions {
+            let _ = write!(h, "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>", escape(&c.input), num(Some(c.low), 4), num(Some(c.high), 4), escape(&c.description));
+        }
+        h.push_str("</table>");
+    }
+    h.push_str("</div>");
+}
+
 fn anchor(id: &str) -> String {
     let s: String = id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
     format!("c-{s}")

@@ -80,6 +80,9 @@ pub struct ResultRow {
     pub error: Option<String>,
     /// Plot files of this row, relative to the run folder.
     pub plots: Vec<String>,
+    /// Explanatory model selection and uncertainty budget (absent with `--no-explain`).
+    #[serde(default)]
+    pub explain: Option<crate::explain::Explanation>,
 }
 
 impl ResultRow {

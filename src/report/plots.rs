@@ -386,3 +386,69 @@ impl Chart for TierBars {
         Ok(())
     }
 }
+
+/// Tornado chart of an uncertainty budget: per input, the 95 % range of pred/raw when only
+/// that input varies (widest on top), and the combined interval at the bottom.
+pub struct Tornado {
+    /// (label, low, high), widest first; the last bar is the combined budget.
+    bars: Vec<(String, f64, f64)>,
+    title: String,
+}
+
+impl Tornado {
+    /// From a budget (its contributions are already sorted widest first).
+    pub fn new(budget: &crate::explain::Budget, title: String) -> Self {
+        let mut bars: Vec<(String, f64, f64)> = budget.contributions.iter().map(|c| (c.input.clone(), c.low, c.high)).collect();
+        bars.push((format!("all ({} samples)", budget.samples), budget.low, budget.high));
+        Self { bars, title }
+    }
+}
+
+impl Chart for Tornado {
+    fn size(&self) -> (u32, u32) {
+        (720, 110 + 28 * self.bars.len() as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        area.fill(&WHITE).map_err(e)?;
+        let n = self.bars.len().max(1);
+        let finite = self.bars.iter().flat_map(|b| [b.1, b.2]).filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((0.97f64, 1.03f64), |(a, b), v| (a.min(v), b.max(v)));
+        let pad = 0.05 * (hi - lo);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&self.title, (FONT, 14))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(170)
+            .build_cartesian_2d((lo - pad)..(hi + pad), (0..n).into_segmented())
+            .map_err(e)?;
+        let labels: Vec<String> = self.bars.iter().map(|b| b.0.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .y_labels(n)
+            .y_label_formatter(&|v: &SegmentValue<usize>| match v {
+                // Widest on top: segment 0 is drawn at the bottom, so index from the end.
+                SegmentValue::CenterOf(i) => n.checked_sub(1 + *i).and_then(|j| labels.get(j)).cloned().unwrap_or_default(),
+                _ => String::new(),
+            })
+            .x_desc("pred / raw explained by the input (95 % range)")
+            .label_style((FONT, 12))
+            .axis_desc_style((FONT, 13))
+            .draw()
+            .map_err(e)?;
+        for (i, (_, a, b)) in self.bars.iter().enumerate() {
+            if !(a.is_finite() && b.is_finite()) {
+                continue;
+            }
+            let slot = n - 1 - i;
+            let colour = if i + 1 == n { RGBColor(90, 90, 90) } else { RGBColor(70, 120, 190) };
+            chart
+                .draw_series([Rectangle::new([(*a, SegmentValue::Exact(slot)), (*b, SegmentValue::Exact(slot + 1))], colour.mix(0.8).filled())])
+                .map_err(e)?;
+        }
+        chart.draw_series(LineSeries::new([(1.0, SegmentValue::Exact(0)), (1.0, SegmentValue::Last)], BLACK.stroke_width(1))).map_err(e)?;
+        Ok(())
+    }
+}
