@@ -15,7 +15,7 @@ pub use budget::{Budget, BudgetInputs, ClippedRatio, Contribution};
 pub use models::{select_model, Candidate, Model, ModelError, Selection, Term, TermEstimate, TileObservation};
 
 /// Tile side (pixels of the developed frame) of the model fit's observations.
-pub const MODEL_TILE: usize = 8;
+pub const MODEL_TILE: usize = 12;
 
 /// What the explanation stage found for one frame (in `summary.json` and `results.csv`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -69,19 +69,23 @@ pub fn geometry_maps(camera: &CameraModel) -> (Array2<f64>, Array2<f64>) {
 ///
 /// `pred`, `raw`: (h, w, 3) channel maps in saturation units; `usable`: pixels with no
 /// saturated channel and every channel above the noise floor; `weights`: luminance weights.
+/// `geometry` is [`geometry_maps`] of the frame's camera (computed once per frame);
+/// `previous` is this frame's selection under another calibration with ln(its scale / this
+/// scale), to start the fits from ([`models::select_model_from`]).
 pub fn explain_models(
     pred: ArrayView3<'_, f64>,
     raw: ArrayView3<'_, f64>,
     usable: ArrayView2<'_, bool>,
-    camera: &CameraModel,
+    geometry: &(Array2<f64>, Array2<f64>),
     weights: [f64; 3],
+    previous: Option<(&Selection, f64)>,
 ) -> Result<(Selection, Array2<f64>), ModelError> {
-    let (ln_cos4, rho2) = geometry_maps(camera);
-    if ln_cos4.dim() != usable.dim() {
-        return Err(ModelError::Shape(format!("camera {}×{} vs frame {:?}", camera.width, camera.height, usable.dim())));
+    let (ln_cos4, rho2) = geometry;
+    if ln_cos4.dim() != usable.dim() || rho2.dim() != usable.dim() {
+        return Err(ModelError::Shape(format!("geometry {:?} vs frame {:?}", ln_cos4.dim(), usable.dim())));
     }
     let obs = models::tile_observations(pred, raw, usable, ln_cos4.view(), rho2.view(), MODEL_TILE)?;
-    let selection = select_model(&obs)?;
+    let selection = models::select_model_from(&obs, previous)?;
     let params = selection.selected().params;
     let residual = Array2::from_shape_fn(usable.dim(), |(y, x)| {
         if !usable[(y, x)] || !ln_cos4[(y, x)].is_finite() {

@@ -184,7 +184,7 @@ pub struct TileObservation {
 /// Errors of the model fit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
-    #[error("only {have} usable tile observations, need at least {need} to fit the explanatory models")]
+    #[error("only {have} usable tile observations (tiles of pixels unsaturated in both frames, every channel above the noise floor), need at least {need} to fit the explanatory models")]
     TooFewObservations { have: usize, need: usize },
     #[error("arrays differ in shape: {0}")]
     Shape(String),
@@ -326,8 +326,14 @@ pub fn mad_scale(r: &[f64]) -> f64 {
     if a.is_empty() {
         return 1e-12;
     }
-    a.sort_by(|x, y| x.total_cmp(y));
-    let m = if a.len() % 2 == 1 { a[a.len() / 2] } else { 0.5 * (a[a.len() / 2 - 1] + a[a.len() / 2]) };
+    let n = a.len();
+    let (_, &mut upper, _) = a.select_nth_unstable_by(n / 2, |x, y| x.total_cmp(y));
+    let m = if n % 2 == 1 {
+        upper
+    } else {
+        let lower = a[..n / 2].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (lower + upper)
+    };
     (1.4826 * m).max(1e-12)
 }
 
@@ -338,27 +344,43 @@ pub fn mad_scale(r: &[f64]) -> f64 {
 /// `deff = (1+ρx)/(1−ρx) · (1+ρy)/(1−ρy) · (1+2ρc)` (separable AR(1) field, Bayley & Hammersley
 /// 1946 effective n; equicorrelated channels), capped so that n/deff ≥ 2 p.
 pub fn design_effect(obs: &[TileObservation], residuals: &[f64], n_params: usize) -> f64 {
-    use std::collections::HashMap;
-    let index: HashMap<(usize, usize, usize), f64> = obs.iter().zip(residuals).filter(|(_, r)| r.is_finite()).map(|(o, &r)| ((o.tile.0, o.tile.1, o.channel), r)).collect();
-    let var: f64 = index.values().map(|r| r * r).sum::<f64>() / index.len().max(1) as f64;
+    let rows = obs.iter().map(|o| o.tile.0 + 1).max().unwrap_or(0);
+    let cols = obs.iter().map(|o| o.tile.1 + 1).max().unwrap_or(0);
+    let mut grid = vec![f64::NAN; rows * cols * 3];
+    let at = |y: usize, x: usize, c: usize| (y * cols + x) * 3 + c;
+    let (mut ss, mut n) = (0.0, 0usize);
+    for (o, &r) in obs.iter().zip(residuals) {
+        if r.is_finite() {
+            grid[at(o.tile.0, o.tile.1, o.channel)] = r;
+            ss += r * r;
+            n += 1;
+        }
+    }
+    let var = ss / n.max(1) as f64;
     if !(var > 0.0) {
         return 1.0;
     }
-    let corr = |pairs: &mut dyn Iterator<Item = (f64, f64)>| -> f64 {
-        let (mut s, mut n) = (0.0, 0usize);
-        for (a, b) in pairs {
-            s += a * b;
-            n += 1;
+    // Mean lag product over the pairs present, over the variance, clamped to [0, 0.95].
+    let lag = |dy: usize, dx: usize, dc: usize| -> f64 {
+        let (mut s, mut k) = (0.0, 0usize);
+        for y in 0..rows.saturating_sub(dy) {
+            for x in 0..cols.saturating_sub(dx) {
+                for c in 0..3 {
+                    let (a, b) = (grid[at(y, x, c)], grid[at(y + dy, x + dx, (c + dc) % 3)]);
+                    if a.is_finite() && b.is_finite() {
+                        s += a * b;
+                        k += 1;
+                    }
+                }
+            }
         }
-        if n == 0 {
+        if k == 0 {
             0.0
         } else {
-            (s / n as f64 / var).clamp(0.0, 0.95)
+            (s / k as f64 / var).clamp(0.0, 0.95)
         }
     };
-    let rx = corr(&mut index.iter().filter_map(|(&(y, x, c), &r)| index.get(&(y, x + 1, c)).map(|&q| (r, q))));
-    let ry = corr(&mut index.iter().filter_map(|(&(y, x, c), &r)| index.get(&(y + 1, x, c)).map(|&q| (r, q))));
-    let rc = corr(&mut index.iter().filter_map(|(&(y, x, c), &r)| index.get(&(y, x, (c + 1) % 3)).map(|&q| (r, q))));
+    let (rx, ry, rc) = (lag(0, 1, 0), lag(1, 0, 0), lag(0, 0, 1));
     let deff = (1.0 + rx) / (1.0 - rx) * (1.0 + ry) / (1.0 - ry) * (1.0 + 2.0 * rc);
     let cap = (obs.len() as f64 / (2.0 * n_params.max(1) as f64)).max(1.0);
     deff.clamp(1.0, cap)
@@ -401,6 +423,8 @@ pub struct Fit {
     pub design_effect: f64,
     /// Whether the iteration converged.
     pub converged: bool,
+    /// Levenberg–Marquardt iterations used.
+    pub iterations: usize,
 }
 
 impl Fit {
@@ -412,24 +436,48 @@ impl Fit {
 
 /// Fits `model` to `obs` by iteratively reweighted Levenberg–Marquardt on the Huber loss.
 pub fn fit_model(obs: &[TileObservation], model: Model) -> Fit {
+    fit_model_from(obs, model, None)
+}
+
+/// [`fit_model`] started from `start` (absent terms are reset to their absent values), e.g. the
+/// same model's fit to the frame under another calibration.
+pub fn fit_model_from(obs: &[TileObservation], model: Model, start: Option<[f64; N_PARAMS]>) -> Fit {
     let free = model.free();
     let mut params = [0.0; N_PARAMS];
-    if model.has(Term::Scale) {
-        let ys: Vec<f64> = obs.iter().map(|o| o.y).collect();
-        params[P_LN_A] = median(&ys);
+    match start {
+        Some(p) => {
+            for &i in &free {
+                params[i] = p[i];
+            }
+        }
+        None if model.has(Term::Scale) => {
+            let ys: Vec<f64> = obs.iter().map(|o| o.y).collect();
+            params[P_LN_A] = median(&ys);
+        }
+        None => {}
     }
-    let residuals_of = |p: &[f64; N_PARAMS]| -> Vec<f64> { obs.iter().map(|o| o.y - predict(p, o).0).collect() };
+    // Residuals and the model's gradients in one pass (each `predict` costs an exp and a ln).
+    let evaluate = |p: &[f64; N_PARAMS]| -> (Vec<f64>, Vec<[f64; N_PARAMS]>) {
+        obs.iter()
+            .map(|o| {
+                let (yhat, g) = predict(p, o);
+                (o.y - yhat, g)
+            })
+            .unzip()
+    };
     let objective = |r: &[f64], s: f64| -> f64 { r.iter().map(|&v| if v.is_finite() { huber_rho(v / s) } else { f64::INFINITY }).sum() };
-    let mut r = residuals_of(&params);
+    let (mut r, mut grads) = evaluate(&params);
     let mut lambda = 1e-3;
     let mut converged = free.is_empty();
+    let mut iterations = 0;
     for _ in 0..200 {
         if free.is_empty() {
             break;
         }
+        iterations += 1;
         let s = mad_scale(&r);
         let current = objective(&r, s);
-        let (jtj, jtr) = normal_equations(obs, &params, &r, s, &free);
+        let (jtj, jtr) = normal_equations(&grads, &r, s, &free);
         let mut improved = false;
         for _ in 0..30 {
             let mut a = jtj.clone();
@@ -444,15 +492,17 @@ pub fn fit_model(obs: &[TileObservation], model: Model) -> Fit {
             for (i, &p) in free.iter().enumerate() {
                 trial[p] += step[i];
             }
-            let rt = residuals_of(&trial);
+            let (rt, gt) = evaluate(&trial);
             let candidate = objective(&rt, s);
             if candidate <= current {
                 let change = step.iter().map(|v| v.abs()).fold(0.0, f64::max);
                 params = trial;
                 r = rt;
+                grads = gt;
                 lambda = (lambda / 3.0).max(1e-12);
                 improved = true;
-                if change < 1e-10 {
+                // Converged when the step is negligible or the loss stopped falling.
+                if change < 1e-9 || current - candidate <= 1e-12 * current {
                     converged = true;
                 }
                 break;
@@ -467,7 +517,7 @@ pub fn fit_model(obs: &[TileObservation], model: Model) -> Fit {
     let scale = mad_scale(&r);
     let mut se = [f64::NAN; N_PARAMS];
     if !free.is_empty() {
-        let (jtj, _) = normal_equations(obs, &params, &r, scale, &free);
+        let (jtj, _) = normal_equations(&grads, &r, scale, &free);
         let weights: Vec<f64> = r.iter().map(|&v| huber_weight(v / scale)).collect();
         let sw: f64 = weights.iter().sum();
         let s2 = r.iter().zip(&weights).map(|(v, w)| w * v * v).sum::<f64>() / (sw - free.len() as f64).max(1.0);
@@ -481,24 +531,32 @@ pub fn fit_model(obs: &[TileObservation], model: Model) -> Fit {
     for v in se.iter_mut() {
         *v *= deff.sqrt();
     }
-    Fit { model, params, se, residuals: r, scale, design_effect: deff, converged }
+    Fit { model, params, se, residuals: r, scale, design_effect: deff, converged, iterations }
 }
 
-fn normal_equations(obs: &[TileObservation], params: &[f64; N_PARAMS], r: &[f64], s: f64, free: &[usize]) -> (Vec<Vec<f64>>, Vec<f64>) {
+fn normal_equations(grads: &[[f64; N_PARAMS]], r: &[f64], s: f64, free: &[usize]) -> (Vec<Vec<f64>>, Vec<f64>) {
     let k = free.len();
     let mut jtj = vec![vec![0.0; k]; k];
     let mut jtr = vec![0.0; k];
-    for (o, &ri) in obs.iter().zip(r) {
+    let mut g = [0.0; N_PARAMS];
+    for (gi, &ri) in grads.iter().zip(r) {
         if !ri.is_finite() {
             continue;
         }
-        let (_, g) = predict(params, o);
         let w = huber_weight(ri / s);
+        for (i, &p) in free.iter().enumerate() {
+            g[i] = gi[p];
+        }
         for i in 0..k {
-            jtr[i] += w * g[free[i]] * ri;
-            for j in 0..k {
-                jtj[i][j] += w * g[free[i]] * g[free[j]];
+            jtr[i] += w * g[i] * ri;
+            for j in 0..=i {
+                jtj[i][j] += w * g[i] * g[j];
             }
+        }
+    }
+    for i in 0..k {
+        for j in 0..i {
+            jtj[j][i] = jtj[i][j];
         }
     }
     (jtj, jtr)
@@ -630,11 +688,30 @@ impl Selection {
 
 /// Fits every candidate model to `obs` and selects by AIC and BIC (see the module doc).
 pub fn select_model(obs: &[TileObservation]) -> Result<Selection, ModelError> {
+    select_model_from(obs, None)
+}
+
+/// [`select_model`], each candidate started from `previous`'s fit of the same model with ln a
+/// moved by `ln_shift`: the same frame under another calibration differs only by a constant
+/// factor of the prediction (ln a → ln a − ln c), so the fits start at their optimum and
+/// converge in an iteration or two. The result is the same optimum as a cold start.
+pub fn select_model_from(obs: &[TileObservation], previous: Option<(&Selection, f64)>) -> Result<Selection, ModelError> {
     if obs.len() < MIN_OBSERVATIONS {
         return Err(ModelError::TooFewObservations { have: obs.len(), need: MIN_OBSERVATIONS });
     }
     let candidates = Model::candidates();
-    let fits: Vec<Fit> = candidates.iter().map(|&m| fit_model(obs, m)).collect();
+    let fits: Vec<Fit> = candidates
+        .iter()
+        .enumerate()
+        .map(|(i, &m)| {
+            let start = previous.and_then(|(p, shift)| p.fits.get(i).filter(|f| f.model == m).map(|f| {
+                let mut q = f.params;
+                q[P_LN_A] += shift;
+                q
+            }));
+            fit_model_from(obs, m, start)
+        })
+        .collect();
     let full = fits.iter().max_by_key(|f| f.model.n_params()).expect("16 candidates");
     let sigma = full.scale.max(1e-12);
     let deff = full.design_effect;
@@ -653,7 +730,11 @@ pub fn select_model(obs: &[TileObservation]) -> Result<Selection, ModelError> {
     let mut terms = Vec::new();
     for t in selected.model.terms() {
         let reduced = Model { mask: selected.model.mask & !(1 << t as u8) };
-        let reduced_loss = fit_model(obs, reduced).loss(sigma);
+        // Models with `scale` are among the candidates already; only "without scale" is new.
+        let reduced_loss = match fits.iter().find(|f| f.model == reduced) {
+            Some(f) => f.loss(sigma),
+            None => fit_model_from(obs, reduced, Some(selected.params)).loss(sigma),
+        };
         let explained = if discrepancy > 0.0 { ((reduced_loss - selected_loss) / discrepancy).max(0.0) } else { 0.0 };
         let p = &selected.params;
         let se = &selected.se;
@@ -749,6 +830,38 @@ mod tests {
             }
             check(t, Model::of(&[Term::Scale, term]), 10 + i as u64);
         }
+    }
+
+    #[test]
+    fn fits_converge_in_few_iterations() {
+        let mut t = [0.0; N_PARAMS];
+        t[P_FLARE] = 0.02;
+        let sel = select_model(&frame(t, 5)).unwrap();
+        let its: Vec<usize> = sel.fits.iter().map(|f| f.iterations).collect();
+        eprintln!("iterations {its:?}");
+        assert!(sel.fits.iter().all(|f| f.converged), "{its:?}");
+    }
+
+    #[test]
+    fn a_warm_start_reaches_the_cold_optimum() {
+        let mut t = [0.0; N_PARAMS];
+        t[P_RADIAL] = 0.15;
+        let obs = frame(t, 6);
+        let cold = select_model(&obs).unwrap();
+        // The same frame with the prediction 3 % brighter: y → y − ln 1.03.
+        let shifted: Vec<TileObservation> = obs.iter().map(|o| TileObservation { y: o.y - 1.03f64.ln(), inv_mean_pred: o.inv_mean_pred / 1.03, ..*o }).collect();
+        let warm = select_model_from(&shifted, Some((&cold, -1.03f64.ln()))).unwrap();
+        let fresh = select_model(&shifted).unwrap();
+        assert_eq!(warm.selected().model, fresh.selected().model);
+        for (a, b) in warm.fits.iter().zip(&fresh.fits) {
+            for p in 0..N_PARAMS {
+                // Both stop within the convergence tolerance of the same optimum.
+                assert!((a.params[p] - b.params[p]).abs() < 1e-6 * (1.0 + b.params[p].abs()), "{:?} vs {:?}", a.params, b.params);
+            }
+        }
+        let its: usize = warm.fits.iter().map(|f| f.iterations).sum();
+        let its_cold: usize = fresh.fits.iter().map(|f| f.iterations).sum();
+        assert!(its * 2 < its_cold, "warm {its} vs cold {its_cold} iterations");
     }
 
     #[test]

@@ -253,6 +253,9 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
 
     let mut rows = Vec::new();
     let mut plot_files: Vec<String> = Vec::new();
+    let geometry = opts.explain.then(|| crate::explain::geometry_maps(&setup.camera));
+    // The first method's selection and calibration scale: the next method's fits start there.
+    let mut previous: Option<(crate::explain::Selection, f64)> = None;
     for (mi, &method) in opts.methods.iter().enumerate() {
         let mut row = base.clone();
         row.method = Some(method.name().to_string());
@@ -288,9 +291,10 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
         let both_saturated = &pred_saturated | &loaded.saturated;
         fl.extend(misalignment(pred.view(), loaded.luminance.view(), valid.view(), both_saturated.view(), opts.compare.noise_floor));
         let mut residual_map = None;
-        if opts.explain {
+        if let Some(geometry) = &geometry {
             let usable = comparable_channels(&pred_rgb, &loaded.rgb, &valid, &pred_saturated, &loaded.saturated, opts.compare.noise_floor);
-            let fitted = crate::explain::explain_models(pred_rgb.view(), loaded.rgb.view(), usable.view(), &setup.camera, w);
+            let warm = previous.as_ref().map(|(sel, prev_scale)| (sel, (prev_scale / scale).ln()));
+            let fitted = crate::explain::explain_models(pred_rgb.view(), loaded.rgb.view(), usable.view(), geometry, w, warm);
             let budget_inputs = crate::explain::BudgetInputs {
                 meter_bound: capture.spec.meter_class.map(|c| c.bound()),
                 exposure_time: setup.exposure.exposure_time,
@@ -304,12 +308,14 @@ fn check_frame(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameSp
             let seed = mix_seed(opts.compare.seed, &capture.spec.id, index, mi);
             let budget = crate::explain::budget::run_budget(&crate::explain::budget::budget_inputs(&budget_inputs), &ratio, opts.mc_samples, seed);
             fl.extend(crate::explain::budget::within_uncertainty(metrics.clipped_ratio, &budget));
-            let explanation = match &fitted {
+            let explanation = match fitted {
                 Ok((selection, residual)) => {
-                    residual_map = Some(residual.clone());
-                    crate::explain::explanation(Ok(selection), Some(budget))
+                    residual_map = Some(residual);
+                    let e = crate::explain::explanation(Ok(&selection), Some(budget));
+                    previous = Some((selection, scale));
+                    e
                 }
-                Err(e) => crate::explain::explanation(Err(e), Some(budget)),
+                Err(e) => crate::explain::explanation(Err(&e), Some(budget)),
             };
             row.explain = Some(explanation);
         }

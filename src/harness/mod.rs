@@ -20,7 +20,7 @@ use crate::compare::{CompareOptions, Tier};
 use crate::photometry::IlluminanceMethod;
 
 /// Default Monte Carlo sample count of the uncertainty budget.
-pub const DEFAULT_MC_SAMPLES: usize = 2000;
+pub const DEFAULT_MC_SAMPLES: usize = 1000;
 
 /// Settings of a run.
 #[derive(Debug, Clone, Serialize)]
