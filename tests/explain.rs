@@ -136,3 +136,24 @@ fn no_explain_and_mc_samples_options() {
     assert_eq!(&header[..3], &["capture_id", "frame", "method"], "existing columns keep their order");
     assert_eq!(header.last(), Some(&"budget_top_input"));
 }
+
+#[test]
+fn the_html_capture_section_shows_the_model_the_budget_the_tornado_and_the_residual_map() {
+    let tmp = tempfile::tempdir().unwrap();
+    let nd = dataset().join("nd-flat-field");
+    let (code, _, stderr) = run_luxcheck(["run", "-q", "--method", "exact", "--bootstrap", "50", "-o", tmp.path().to_str().unwrap(), nd.to_str().unwrap()]);
+    assert!(code == 0 || code == 1, "{stderr}");
+    let html = std::fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    assert!(html.contains("Selected model (BIC): <b>M0+radial</b>"), "model line missing");
+    assert!(html.contains("Uncertainty budget"), "budget missing");
+    assert!(html.contains("within_uncertainty</b>:"), "flag explanation missing");
+    for frame in 0..2 {
+        for what in ["budget_tornado", "residual_map"] {
+            for ext in ["png", "svg"] {
+                let p = tmp.path().join("plots").join(format!("nd-flat-field_f{frame}_{what}.{ext}"));
+                assert!(p.is_file(), "missing {}", p.display());
+            }
+            assert!(html.contains(&format!("alt=\"plots/nd-flat-field_f{frame}_{what}.png\"")), "{what} not inlined");
+        }
+    }
+}
