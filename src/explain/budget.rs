@@ -186,7 +186,7 @@ impl ClippedRatio {
     /// From the prediction's values over the compared pixels (saturation units).
     pub fn new(pred: impl IntoIterator<Item = f64>) -> Self {
         let mut sorted: Vec<f64> = pred.into_iter().filter(|v| v.is_finite() && *v >= 0.0).collect();
-        sorted.sort_by(|a, b| a.total_cmp(b));
+        sorted.sort_unstable_by(|a, b| a.total_cmp(b));
         let mut prefix = Vec::with_capacity(sorted.len() + 1);
         prefix.push(0.0);
         for v in &sorted {
