@@ -84,6 +84,22 @@ fn default_dataset_verdicts_flags_and_ratios_match_the_injected_truth() {
         assert!(flag_names(r).contains(&"meter_precision".to_string()));
         assert_eq!(r["verdict"], "pass");
     }
+    // Per-pixel cos⁴θ vignetting (truth.json: cos4_vignetting): the ratio map's radial trend is
+    // flagged and the corners' 1/cos⁴ ≈ 3.3× pushes the ratio far past tier C.
+    assert!(truth("vignetting-cos4")["faults"]["cos4_vignetting"].as_bool().unwrap());
+    for r in rows(&s, "vignetting-cos4", "exact") {
+        assert!(flag_names(r).contains(&"nd_flat_field".to_string()), "{:?}", flag_names(r));
+        assert_eq!(r["verdict"], "fail");
+    }
+    // Flare adds H_f to every raw pixel: the raw frame is brighter, ratio below 1 by the flare's
+    // share of the signal (truth.json's expected ratio, noise-free) within 0.5 %.
+    let t = truth("flare");
+    for r in rows(&s, "flare", "exact") {
+        let frame = r["frame"].as_u64().unwrap() as usize;
+        let expected = t["frames"][frame]["expected_clipped_ratio"].as_f64().unwrap();
+        let ratio = r["clipped_ratio"].as_f64().unwrap();
+        assert!(expected < 1.0 && (ratio / expected - 1.0).abs() < 0.005, "flare ratio {ratio} vs truth {expected}");
+    }
     // A clean simulated frame of a real HDRI: tier A.
     for r in rows(&s, "polyhaven-royal-esplanade", "exact") {
         assert_eq!(r["tier"], "A", "{r}");
