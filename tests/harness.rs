@@ -245,3 +245,46 @@ fn run_errors_name_the_problem() {
     assert_eq!(code, 2);
     assert!(stderr.contains("0 ≤ I < N"), "{stderr}");
 }
+
+#[test]
+fn a_bracket_in_the_manifest_is_merged_before_calibration() {
+    // Three linear float frames of the clean capture's scene, exposed 1/400, 1/100, 1/25 s and
+    // clipped at 1.0 as a sensor would; the manifest names them as a bracket instead of the HDRI.
+    // Merging recovers the scene up to a constant, which calibration removes, so the capture
+    // must check exactly as with its HDRI: ratio 1 within the noise (0.5 %).
+    let input = tempfile::tempdir().unwrap();
+    let dir = input.path().join("bracketed");
+    copy_capture("clean-overcast", &dir);
+    let scene = luxcheck::image::read_image(&dir.join("scene.exr")).unwrap();
+    let max = scene.pixels.iter().copied().fold(0.0f32, f32::max) as f64;
+    let times = [1.0 / 400.0, 1.0 / 100.0, 1.0 / 25.0];
+    let k = 0.5 / (max * times[1]);
+    let mut names = Vec::new();
+    for (i, t) in times.iter().enumerate() {
+        let mut frame = scene.clone();
+        frame.pixels.mapv_inplace(|v| ((v as f64 * k * t).min(1.0)) as f32);
+        let name = format!("bracket_{i}.exr");
+        luxcheck::image::write_exr(&dir.join(&name), &frame, luxcheck::image::ExrSample::Float).unwrap();
+        names.push(format!("\"{name}\""));
+    }
+    std::fs::remove_file(dir.join("scene.exr")).unwrap();
+    let m = dir.join("capture.toml");
+    let bracket = format!(
+        "bracket = {{ frames = [{}], mode = \"compat\", f_number = [8.0], iso = [100.0], exposure_time = [{}, {}, {}] }}",
+        names.join(", "),
+        times[0],
+        times[1],
+        times[2]
+    );
+    let text = std::fs::read_to_string(&m).unwrap().replace("hdri = \"scene.exr\"", &bracket).replace("id = \"clean-overcast\"", "id = \"bracketed\"");
+    std::fs::write(&m, text).unwrap();
+
+    let out = tempfile::tempdir().unwrap();
+    let (code, s, stderr) = run_to(out.path(), &[dir.to_str().unwrap(), "--no-plots", "--no-explain"]);
+    assert_eq!(code, 0, "{stderr}\n{s}");
+    for r in rows(&s, "bracketed", "exact") {
+        let ratio = r["clipped_ratio"].as_f64().unwrap();
+        assert!((ratio - 1.0).abs() < 0.005, "bracketed ratio {ratio}");
+        assert!(r["hdri"].as_str().unwrap().starts_with("bracket of 3 frames"), "{}", r["hdri"]);
+    }
+}

@@ -68,9 +68,14 @@ pub fn check_capture(capture: &Capture, opts: &RunOptions) -> Vec<ResultRow> {
 
 fn load_panorama(capture: &Capture) -> Result<Panorama, String> {
     let spec = &capture.spec;
+    let mut bracket_flag = None;
     let mut image = match (&spec.hdri, &spec.bracket) {
         (Some(path), _) => read_image(path).map_err(|e| e.to_string())?,
-        (None, Some(_)) => return Err("bracket merging in manifests is not available yet: give `hdri`".into()),
+        (None, Some(bracket)) => {
+            let (image, flag, _warnings) = super::merge_bracket(bracket).map_err(|e| format!("bracket: {e}"))?;
+            bracket_flag = flag;
+            image
+        }
         (None, None) => return Err("capture has neither `hdri` nor `bracket`".into()),
     };
     image.colourspace = spec.colourspace;
@@ -83,6 +88,9 @@ fn load_panorama(capture: &Capture) -> Result<Panorama, String> {
     let mut flags = Vec::new();
     flags.extend(flags::sun_unresolved(luminance.view(), &IlluminanceMethod::Exact.row_weights(h, wd), th::SUN_PIXELS, th::SUN_SHARE));
     flags.extend(flags::clipped_hdri(image.pixels.view(), luminance.view(), th::PLATEAU_PIXELS, th::PLATEAU_CONTRAST));
+    if !flags.iter().any(|f| f.kind == compare::FlagKind::ClippedHdri) {
+        flags.extend(bracket_flag);
+    }
     let plateau_share = flags.iter().any(|f| f.kind == compare::FlagKind::ClippedHdri).then(|| plateau_share(&image, luminance.view()));
     Ok(Panorama { image, ev_lagarde2016, ev_exact, flags, plateau_share })
 }
@@ -120,7 +128,9 @@ fn check_capture_inner(capture: &Capture, opts: &RunOptions) -> Result<Vec<Resul
     let base = ResultRow {
         capture_id: spec.id.clone(),
         manifest: manifest.clone(),
-        hdri: spec.hdri.as_ref().map(|p| p.display().to_string()),
+        hdri: spec.hdri.as_ref().map(|p| p.display().to_string()).or_else(|| {
+            spec.bracket.as_ref().map(|b| format!("bracket of {} frames ({} merge): {}", b.frames.len(), b.mode, b.frames[0].display()))
+        }),
         lux_measured: Some(spec.lux),
         ev_lagarde2016: pano.ev_lagarde2016.as_ref().ok().copied(),
         ev_exact: pano.ev_exact.as_ref().ok().copied(),

@@ -6,9 +6,11 @@
 //! thread count, one capture per thread), and a capture that fails (bad file, missing EXIF, a
 //! decoder panic) becomes failed rows with its error while the run goes on.
 
+mod bracket;
 mod capture;
 mod frame;
 
+pub use bracket::merge_bracket;
 pub use capture::check_capture;
 pub use frame::{load_frame, LoadedFrame};
 

@@ -45,9 +45,19 @@ pub struct BracketSpec {
     /// Weighting function name (merge module registry), default per mode.
     #[serde(default)]
     pub weighting: Option<String>,
-    /// Camera response for LDR frames: `srgb`, `gamma:2.2`, `linear` or an `.rsp` file.
+    /// Camera response for LDR frames: `srgb`, `gamma:2.2`, `linear`, `debevec1997` (recover
+    /// it from the frames) or an `.rsp` file.
     #[serde(default)]
     pub response: Option<String>,
+    /// f-number of each frame (one value for all, or one per frame), for frames without EXIF.
+    #[serde(default)]
+    pub f_number: Vec<f64>,
+    /// Exposure time of each frame, s (one value for all, or one per frame).
+    #[serde(default)]
+    pub exposure_time: Vec<f64>,
+    /// ISO speed of each frame (one value for all, or one per frame).
+    #[serde(default)]
+    pub iso: Vec<f64>,
 }
 
 fn default_merge_mode() -> String {
@@ -236,6 +246,14 @@ fn validate(path: &Path, folder: &Path, key: &str, spec: &mut CaptureSpec) -> Re
             }
             let bracket = spec.bracket.as_mut().expect("checked above");
             bracket.frames = resolved;
+            for (name, values) in [("f_number", &bracket.f_number), ("exposure_time", &bracket.exposure_time), ("iso", &bracket.iso)] {
+                if !(values.is_empty() || values.len() == 1 || values.len() == bracket.frames.len()) {
+                    return Err(err(format!("{key}.bracket.{name}"), &format!("one value, or one per frame ({})", bracket.frames.len())).found(format!("{} values", values.len())));
+                }
+                if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                    return Err(err(format!("{key}.bracket.{name}"), "positive finite numbers").found(v.to_string()));
+                }
+            }
             if let Some(r) = &bracket.response {
                 let keyword = matches!(r.to_ascii_lowercase().as_str(), "linear" | "srgb" | "debevec1997") || r.to_ascii_lowercase().starts_with("gamma:");
                 if !keyword {
