@@ -204,11 +204,15 @@ pub fn meter_precision(clipped_ratio: f64, class: Option<crate::manifest::MeterC
     })
 }
 
-/// `misaligned`: the log-luminance residual between prediction and raw frame is smallest at a
+/// `misaligned`: the residual between the *structure* of prediction and raw frame (log
+/// luminance minus its local mean over a (2·`HIGH_PASS_RADIUS`+1)² window) is smallest at a
 /// non-zero shift of up to `max_shift` pixels, and that shift lowers it by more than `min_gain`.
 ///
+/// Comparing high-passed maps matters: on a smooth sky a shifted prediction also mimics a
+/// smooth gain change (an additive flare, a gradient), which is not misalignment.
 /// Both maps are log2 luminance (NaN where not comparable), typically downsampled first.
 pub fn misaligned(log_pred: ArrayView2<'_, f64>, log_raw: ArrayView2<'_, f64>, max_shift: i64, min_gain: f64, pixel_scale: f64) -> Option<Flag> {
+    let (log_pred, log_raw) = (high_pass(log_pred, HIGH_PASS_RADIUS), high_pass(log_raw, HIGH_PASS_RADIUS));
     let (h, w) = log_raw.dim();
     let residual = |dy: i64, dx: i64| -> Option<f64> {
         let mut diffs = Vec::new();
@@ -235,6 +239,11 @@ pub fn misaligned(log_pred: ArrayView2<'_, f64>, log_raw: ArrayView2<'_, f64>, m
         Some(diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / diffs.len() as f64)
     };
     let at_zero = residual(0, 0)?;
+    // Below this residual variance (a 1 % rms structure difference, in log2) there is nothing
+    // to align, and a relative gain would compare rounding.
+    if at_zero < MIN_STRUCTURE_VARIANCE {
+        return None;
+    }
     let mut best = (0i64, 0i64, at_zero);
     for dy in -max_shift..=max_shift {
         for dx in -max_shift..=max_shift {
@@ -256,6 +265,32 @@ pub fn misaligned(log_pred: ArrayView2<'_, f64>, log_raw: ArrayView2<'_, f64>, m
                 best.0 as f64 * pixel_scale
             ),
         )
+    })
+}
+
+/// Smallest residual structure variance (log2², i.e. (0.0144 log2 = 1 %)²) worth aligning.
+pub const MIN_STRUCTURE_VARIANCE: f64 = 0.0144 * 0.0144;
+
+/// Half-width of the local-mean window of [`misaligned`]'s high-pass filter, pixels.
+pub const HIGH_PASS_RADIUS: usize = 3;
+
+/// `map` minus the mean of its (2r+1)² window; NaN where the window leaves the map or holds a
+/// NaN (a truncated window would turn a smooth slope into a one-sided bias that looks like
+/// structure).
+pub fn high_pass(map: ArrayView2<'_, f64>, r: usize) -> ndarray::Array2<f64> {
+    let (h, w) = map.dim();
+    ndarray::Array2::from_shape_fn((h, w), |(y, x)| {
+        if y < r || x < r || y + r >= h || x + r >= w {
+            return f64::NAN;
+        }
+        let mut sum = 0.0;
+        for yy in y - r..=y + r {
+            for xx in x - r..=x + r {
+                sum += map[(yy, xx)];
+            }
+        }
+        let mean = sum / ((2 * r + 1) * (2 * r + 1)) as f64;
+        map[(y, x)] - mean
     })
 }
 
@@ -337,11 +372,23 @@ mod tests {
     #[test]
     fn misalignment_finds_the_shift() {
         let (h, w) = (40usize, 50usize);
-        let scene = |y: f64, x: f64| (0.3 * x).sin() + (0.2 * y).cos();
+        // Texture finer than the high-pass window (periods 7–12 px), as edges in a real scene are.
+        let scene = |y: f64, x: f64| (0.9 * x).sin() + (0.7 * y).cos() + (0.5 * (x + y)).sin();
         let raw = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64, x as f64));
         let pred = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64 - 2.0, x as f64 + 1.0));
         let f = misaligned(pred.view(), raw.view(), 3, 0.2, 1.0).unwrap();
         assert!(f.evidence.contains("(-1, +2)"), "{}", f.evidence);
         assert!(misaligned(raw.view(), raw.view(), 3, 0.2, 1.0).is_none());
+    }
+
+    #[test]
+    fn a_smooth_gain_field_is_not_misalignment() {
+        // A smooth vertical gradient whose prediction differs by a level that follows the
+        // gradient (what an additive flare does): shifting it would fit the log residual, but
+        // there is no structure to align, so no flag.
+        let (h, w) = (60usize, 90usize);
+        let raw = Array2::from_shape_fn((h, w), |(y, _)| (1.0 + 0.02 * y as f64).log2());
+        let pred = Array2::from_shape_fn((h, w), |(y, _)| (1.0 + 0.02 * y as f64 + 0.3).log2());
+        assert!(misaligned(pred.view(), raw.view(), 3, 0.2, 1.0).is_none());
     }
 }
