@@ -45,7 +45,7 @@ fn frames(scene: &[f64], noise: Option<(NoiseModel, u64)>, edit: impl Fn(usize, 
                 })
                 .collect();
             Frame {
-                stored: StoredFrame { path: PathBuf::from(format!("frame{j}.exr")), width: W, height: H, pixels: StoredPixels::F32(data) },
+                stored: StoredFrame { path: PathBuf::from(format!("frame{j}.exr")), width: W, height: H, pixels: StoredPixels::F32(data), saturated: None },
                 exposure: FrameExposure { f_number: N, exposure_time: t, iso: ISO },
             }
         })

@@ -213,6 +213,15 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
             for ((f, e), &t) in frames.iter().zip(&evals).zip(&thresholds) {
                 accumulate(e, &f.stored.pixels, start, &mut num, &mut den);
                 count_saturated(&f.stored.pixels, start, len, t, &mut sat_frames);
+                if let Some(mask) = &f.stored.saturated {
+                    // A pixel the raw mask calls saturated counts once even if its values are below 1.
+                    let px0 = start / 3;
+                    for (k, c) in sat_frames.iter_mut().enumerate() {
+                        if mask[px0 + k] && !pixel_at_threshold(&f.stored.pixels, start + 3 * k, t) {
+                            *c += 1;
+                        }
+                    }
+                }
             }
             for ((v, n), d) in rows.iter_mut().zip(&num).zip(&den) {
                 *v = (n / d) as f32;
@@ -227,6 +236,10 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
         ghost_rejections: Array2::zeros((h, w)),
         warnings,
     })
+}
+
+fn pixel_at_threshold(pixels: &StoredPixels, i: usize, threshold: f64) -> bool {
+    (0..3).any(|c| pixels.value(i + c) >= threshold)
 }
 
 /// Adds 1 to `counts[k]` for each pixel `k` (from sample `start`) with any channel saturated.

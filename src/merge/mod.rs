@@ -50,6 +50,9 @@ pub enum MergeError {
     /// An exposure field is neither in the EXIF nor given.
     #[error("{path}: EXIF field {field} is missing; pass --{flag} to give it")]
     MissingExposure { path: PathBuf, field: &'static str, flag: &'static str },
+    /// A raw frame could not be developed.
+    #[error(transparent)]
+    Raw(crate::raw::RawError),
     /// A linear (float) frame could not be read.
     #[error(transparent)]
     Image(#[from] crate::image::ImageError),
@@ -243,13 +246,39 @@ pub fn read_frames(paths: &[PathBuf], opts: &MergeOptions) -> Result<Vec<Frame>,
     paths.par_iter().enumerate().map(|(i, p)| read_frame(p, i, paths.len(), opts)).collect()
 }
 
-/// Whether the file is an HDR float format (OpenEXR, Radiance), by its magic bytes.
-pub fn is_float_image(path: &Path) -> bool {
+/// The image container of a file by its magic bytes (`None`: not an image, e.g. a raw frame).
+fn image_format(path: &Path) -> Option<crate::image::ImageFormat> {
     use std::io::Read;
     let mut magic = [0u8; 16];
     let n = std::fs::File::open(path).and_then(|mut f| f.read(&mut magic)).unwrap_or(0);
+    // A DNG is a TIFF container: treat TIFFs with DNG tags as raw frames.
+    let format = crate::image::ImageFormat::from_magic(&magic[..n]);
+    if format == Some(crate::image::ImageFormat::Tiff) && is_dng(path) {
+        return None;
+    }
+    format
+}
+
+/// Whether a TIFF file carries the DNGVersion tag (50706) in IFD0.
+fn is_dng(path: &Path) -> bool {
+    let Ok(bytes) = std::fs::read(path) else { return false };
+    if bytes.len() < 8 {
+        return false;
+    }
+    let le = &bytes[..2] == b"II";
+    let u16_at = |i: usize| bytes.get(i..i + 2).map(|b| if le { u16::from_le_bytes([b[0], b[1]]) } else { u16::from_be_bytes([b[0], b[1]]) });
+    let u32_at = |i: usize| {
+        bytes.get(i..i + 4).map(|b| if le { u32::from_le_bytes([b[0], b[1], b[2], b[3]]) } else { u32::from_be_bytes([b[0], b[1], b[2], b[3]]) })
+    };
+    let Some(ifd) = u32_at(4).map(|v| v as usize) else { return false };
+    let Some(count) = u16_at(ifd) else { return false };
+    (0..count as usize).any(|k| u16_at(ifd + 2 + 12 * k) == Some(50706))
+}
+
+/// Whether the file is an HDR float format (OpenEXR, Radiance), by its magic bytes.
+pub fn is_float_image(path: &Path) -> bool {
     matches!(
-        crate::image::ImageFormat::from_magic(&magic[..n]),
+        image_format(path),
         Some(crate::image::ImageFormat::OpenExr | crate::image::ImageFormat::Radiance)
     )
 }
@@ -268,17 +297,37 @@ fn read_frame(path: &Path, index: usize, count: usize, opts: &MergeOptions) -> R
             return Err(MergeError::OverrideCount { flag, given: list.len(), frames: count });
         }
     }
-    let stored = if is_float_image(path) {
-        let img = crate::image::read_image(path)?;
-        let (h, w, _) = img.pixels.dim();
-        let data: Vec<f32> = img.pixels.iter().copied().collect();
-        StoredFrame { path: path.to_path_buf(), width: w, height: h, pixels: StoredPixels::F32(data) }
-    } else {
-        ldr::read_stored_frame(path)?
+    let mut raw_exposure = None;
+    let stored = match image_format(path) {
+        Some(crate::image::ImageFormat::OpenExr | crate::image::ImageFormat::Radiance) => {
+            let img = crate::image::read_image(path)?;
+            let (h, w, _) = img.pixels.dim();
+            let data: Vec<f32> = img.pixels.iter().copied().collect();
+            StoredFrame { path: path.to_path_buf(), width: w, height: h, pixels: StoredPixels::F32(data), saturated: None }
+        }
+        Some(_) => ldr::read_stored_frame(path)?,
+        // Not an image container: a raw frame, developed to linear RGB (1.0 = white level)
+        // with the decoder's per-pixel saturation mask (any CFA site at the white level).
+        None => {
+            let dev = crate::raw::develop(path, &crate::raw::DevelopOptions { colourspace: opts.colourspace, ..Default::default() })
+                .map_err(MergeError::Raw)?;
+            let (h, w, _) = dev.image.pixels.dim();
+            let m = &dev.metadata;
+            raw_exposure = Some((m.f_number.map(|r| r.value()), m.exposure_time.map(|r| r.value()), m.iso.map(|v| v as f64)));
+            StoredFrame {
+                path: path.to_path_buf(),
+                width: w,
+                height: h,
+                pixels: StoredPixels::F32(dev.image.pixels.iter().copied().collect()),
+                saturated: Some(dev.saturated.iter().copied().collect()),
+            }
+        }
     };
     let overrides = [pick(&opts.f_number, index), pick(&opts.exposure_time, index), pick(&opts.iso, index)];
     let (f_exif, t_exif, s_exif) = if overrides.iter().all(Option::is_some) {
         (None, None, None)
+    } else if let Some(e) = raw_exposure {
+        e
     } else {
         let e = crate::raw::exif::read_exif_exposure(path).map_err(MergeError::Exif)?;
         (e.f_number.map(|r| r.value()), e.exposure_time.map(|r| r.value()), e.iso.map(|v| v as f64))

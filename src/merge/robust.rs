@@ -168,6 +168,11 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
             let mut all = vec![FramePixel::default(); npx * n];
             for (j, (f, e)) in frames.iter().zip(&evals).enumerate() {
                 gather(e, &f.stored.pixels, px0, gains[j], opts, &mut all, n, j);
+                if let Some(mask) = &f.stored.saturated {
+                    for k in 0..npx {
+                        all[k * n + j].saturated |= mask[px0 + k];
+                    }
+                }
             }
             let mut items: Vec<(f64, f64)> = Vec::with_capacity(n);
             for k in 0..npx {

@@ -78,6 +78,9 @@ pub struct StoredFrame {
     pub height: usize,
     /// Interleaved RGB samples.
     pub pixels: StoredPixels,
+    /// Per pixel (row-major): saturated at the sensor, e.g. any CFA site at or above the raw
+    /// white level (from [`crate::raw::develop`]); `None` when the file carries no such mask.
+    pub saturated: Option<Vec<bool>>,
 }
 
 /// Decodes a JPEG, PNG or TIFF frame (by content) into its stored integer type:
@@ -103,7 +106,7 @@ pub fn read_stored_frame(path: &Path) -> Result<StoredFrame, LdrError> {
         D::ImageRgb32F(b) => StoredPixels::F32(b.into_raw()),
         other => StoredPixels::F32(other.to_rgb32f().into_raw()),
     };
-    Ok(StoredFrame { path: path.to_path_buf(), width, height, pixels })
+    Ok(StoredFrame { path: path.to_path_buf(), width, height, pixels, saturated: None })
 }
 
 impl StoredFrame {
@@ -125,7 +128,10 @@ impl StoredFrame {
             StoredPixels::U16(v) => StoredPixels::U16(window(v, self.width, x0, y0, width, height)),
             StoredPixels::F32(v) => StoredPixels::F32(window(v, self.width, x0, y0, width, height)),
         };
-        Some(StoredFrame { path: self.path.clone(), width, height, pixels })
+        let saturated = self.saturated.as_ref().map(|m| {
+            (y0..y0 + height).flat_map(|y| m[y * self.width + x0..y * self.width + x0 + width].iter().copied()).collect()
+        });
+        Some(StoredFrame { path: self.path.clone(), width, height, pixels, saturated })
     }
 }
 
@@ -140,9 +146,11 @@ mod tests {
             width: 3,
             height: 2,
             pixels: StoredPixels::U8((0..18).collect()),
+            saturated: Some(vec![false, false, false, false, true, false]),
         };
         let c = f.crop(1, 1, 2, 1).unwrap();
         assert_eq!(c.pixels, StoredPixels::U8(vec![12, 13, 14, 15, 16, 17]));
+        assert_eq!(c.saturated, Some(vec![true, false]));
         assert!(f.crop(2, 0, 2, 1).is_none());
     }
 }
