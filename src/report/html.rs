@@ -54,7 +54,7 @@ table{border-collapse:collapse;margin:0.6em 0}td,th{border:1px solid #ccc;paddin
 th{background:#f0f0f0}td.l,th.l{text-align:left}.error{background:#fde2e2}.fail{background:#fff0d6}.pass{background:#e4f5e4}
 section{border-top:2px solid #888;margin-top:2em;padding-top:0.5em}img{max-width:100%;margin:4px;border:1px solid #ddd}
 .flag{margin:0.3em 0}.flag b{font-family:monospace}.err{background:#fde2e2;padding:0.6em;border-left:4px solid #c00;white-space:pre-wrap}
-.missing{color:#a00}.small{color:#666;font-size:12px}";
+.missing{color:#a00}img.frames{width:720px;image-rendering:pixelated}figure{margin:4px 0}.small{color:#666;font-size:12px}";
 
 /// Writes the report for `summary` (plots are read from `run_dir`).
 pub fn write_report(path: &Path, run_dir: &Path, summary: &RunSummary) -> Result<(), ReportError> {
@@ -172,7 +172,16 @@ pub fn write_report(path: &Path, run_dir: &Path, summary: &RunSummary) -> Result
                 explanation_html(&mut h, ex);
             }
             for plot in r.plots.iter().filter(|p| p.ends_with(".png")) {
-                h.push_str(&inline_png(run_dir, plot, plot));
+                if plot.contains("pred_vs_raw") {
+                    // Developed frames are small (superpixel): show them enlarged, unsmoothed.
+                    let _ = write!(
+                        h,
+                        "<figure>{}<figcaption class=\"small\">left: predicted frame · right: raw frame · same display mapping (1.0 = saturation = white, gamma 2.2); dark red: outside the view</figcaption></figure>",
+                        inline_png(run_dir, plot, plot).replacen("<img ", "<img class=\"frames\" ", 1)
+                    );
+                } else {
+                    h.push_str(&inline_png(run_dir, plot, plot));
+                }
             }
         }
         h.push_str("</section>");
