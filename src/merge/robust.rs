@@ -149,6 +149,36 @@ fn weighted_median(items: &mut [(f64, f64)]) -> f64 {
     items.last().map(|x| x.0).unwrap_or(0.0)
 }
 
+/// Pixels processed per inner chunk: the per-frame gather buffer (`CHUNK × frames × 48 B`,
+/// 86 KiB for 7 frames) stays in L2 between the gather and the per-pixel pass.
+const CHUNK: usize = 256;
+
+/// Key that orders like `f64::total_cmp` (the same bit trick as the standard library): equal
+/// keys mean identical bits, so any sort of the keys yields the same median value.
+#[inline]
+fn total_order_key(v: f64) -> i64 {
+    let bits = v.to_bits() as i64;
+    bits ^ ((((bits >> 63) as u64) >> 1) as i64)
+}
+
+/// Lower median (index `(c - 1) / 2` of the sorted values) of `values`, ordered by
+/// `f64::total_cmp`: what [`weighted_median`] returns with unit weights, without a sort
+/// allocation. Insertion sort on the keys: brackets have ≤ ~20 frames.
+#[inline]
+fn lower_median(values: &mut [f64]) -> f64 {
+    for i in 1..values.len() {
+        let v = values[i];
+        let key = total_order_key(v);
+        let mut j = i;
+        while j > 0 && total_order_key(values[j - 1]) > key {
+            values[j] = values[j - 1];
+            j -= 1;
+        }
+        values[j] = v;
+    }
+    values[(values.len() - 1) / 2]
+}
+
 pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput, MergeError> {
     let (w, h) = (frames[0].stored.width, frames[0].stored.height);
     let evals: Vec<Eval> = frames.iter().map(|f| build_eval(f, opts)).collect();
@@ -162,83 +192,30 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
         .zip(rejected.par_chunks_mut(ROW_BLOCK * w))
         .enumerate()
         .for_each(|(block, ((rows, clip_rows), rej_rows))| {
-            let npx = clip_rows.len();
-            let px0 = block * ROW_BLOCK * w;
-            // Gather frame by frame (cache friendly): all[k * n + j] = frame j at pixel k.
-            let mut all = vec![FramePixel::default(); npx * n];
-            for (j, (f, e)) in frames.iter().zip(&evals).enumerate() {
-                gather(e, &f.stored.pixels, px0, gains[j], opts, &mut all, n, j);
-                if let Some(mask) = &f.stored.saturated {
-                    for k in 0..npx {
-                        all[k * n + j].saturated |= mask[px0 + k];
+            let block_px0 = block * ROW_BLOCK * w;
+            // Reused per chunk: all[k * n + j] = frame j at pixel k; `estimates` holds the
+            // usable frames' estimates of one pixel for the median.
+            let mut all = vec![FramePixel::default(); CHUNK.min(clip_rows.len()) * n];
+            let mut estimates = vec![0f64; n];
+            for chunk_start in (0..clip_rows.len()).step_by(CHUNK) {
+                let npx = CHUNK.min(clip_rows.len() - chunk_start);
+                let px0 = block_px0 + chunk_start;
+                let all = &mut all[..npx * n];
+                // Gather frame by frame (cache friendly).
+                for (j, (f, e)) in frames.iter().zip(&evals).enumerate() {
+                    gather(e, &f.stored.pixels, px0, gains[j], opts, all, n, j);
+                    if let Some(mask) = &f.stored.saturated {
+                        for k in 0..npx {
+                            all[k * n + j].saturated |= mask[px0 + k];
+                        }
                     }
                 }
-            }
-            let mut items: Vec<(f64, f64)> = Vec::with_capacity(n);
-            for k in 0..npx {
-                let fp = &all[k * n..(k + 1) * n];
-                let valid = |d: &FramePixel| !d.saturated && !d.black;
-                items.clear();
-                items.extend(fp.iter().enumerate().filter(|(_, d)| valid(d)).map(|(j, d)| {
-                    (d.estimate, 1.0 / variance(d.estimate, gains[j], d.quantisation_variance, opts))
-                }));
-                let result: [f64; 3];
-                if items.is_empty() {
-                    // No usable frame: clipped everywhere (keep the shortest exposure, a lower
-                    // bound), or black everywhere / mixed (keep the longest unsaturated one).
-                    if fp.iter().all(|d| d.saturated) {
-                        clip_rows[k] = true;
-                        result = fp[0].rgb;
-                    } else {
-                        let j = (0..n).rev().find(|&j| !fp[j].saturated).unwrap_or(0);
-                        result = fp[j].rgb;
+                for k in 0..npx {
+                    let fp = &all[k * n..(k + 1) * n];
+                    let result = merge_pixel(fp, &gains, opts, &mut estimates, &mut clip_rows[chunk_start + k], &mut rej_rows[chunk_start + k]);
+                    for c in 0..3 {
+                        rows[3 * (chunk_start + k) + c] = result[c] as f32;
                     }
-                } else {
-                    // Robust reference: the plain median of the frames' estimates when at least
-                    // three frames are usable (a single ghost cannot move it, however precise
-                    // it is), else the more precise frame; its own variance joins the test.
-                    let (m0, var_ref) = if items.len() >= 3 {
-                        for it in items.iter_mut() {
-                            it.1 = 1.0;
-                        }
-                        let m = weighted_median(&mut items);
-                        let j = fp.iter().position(|d| valid(d) && d.estimate == m).unwrap_or(0);
-                        (m, variance(m, gains[j], fp[j].quantisation_variance, opts))
-                    } else {
-                        let m = weighted_median(&mut items);
-                        (m, 0.0)
-                    };
-                    let mut num = [0.0f64; 3];
-                    let mut den = 0.0f64;
-                    let mut dropped = 0u32;
-                    for (j, d) in fp.iter().enumerate() {
-                        if !valid(d) {
-                            continue;
-                        }
-                        let var = variance(m0, gains[j], d.quantisation_variance, opts);
-                        let tol = opts.ghost_relative_tolerance * m0;
-                        if (d.estimate - m0).abs() > opts.ghost_sigma * (var + var_ref + tol * tol).sqrt() {
-                            dropped += 1;
-                            continue;
-                        }
-                        let wt = 1.0 / var;
-                        for c in 0..3 {
-                            num[c] += wt * d.rgb[c];
-                        }
-                        den += wt;
-                    }
-                    rej_rows[k] = dropped.min(255) as u8;
-                    result = if den > 0.0 {
-                        num.map(|v| v / den)
-                    } else {
-                        // Every frame rejected (cannot happen for the median frame itself,
-                        // but guard against rounding): fall back to the median's frame.
-                        let j = fp.iter().position(|d| valid(d) && d.estimate == m0).unwrap_or(0);
-                        fp[j].rgb
-                    };
-                }
-                for c in 0..3 {
-                    rows[3 * k + c] = result[c] as f32;
                 }
             }
         });
@@ -248,4 +225,71 @@ pub(crate) fn merge(frames: &[&Frame], opts: &MergeOptions) -> Result<ModeOutput
         ghost_rejections: Array2::from_shape_vec((h, w), rejected).expect("shape"),
         warnings: Vec::new(),
     })
+}
+
+/// Merges one pixel from its frames `fp` (darkest first); sets its clipped flag and count of
+/// rejected frames. `estimates` is scratch space of at least `fp.len()` values.
+#[inline]
+fn merge_pixel(fp: &[FramePixel], gains: &[f64], opts: &MergeOptions, estimates: &mut [f64], clipped: &mut bool, rejected: &mut u8) -> [f64; 3] {
+    let n = fp.len();
+    let valid = |d: &FramePixel| !d.saturated && !d.black;
+    let mut count = 0;
+    for d in fp.iter().filter(|d| valid(d)) {
+        estimates[count] = d.estimate;
+        count += 1;
+    }
+    if count == 0 {
+        // No usable frame: clipped everywhere (keep the shortest exposure, a lower
+        // bound), or black everywhere / mixed (keep the longest unsaturated one).
+        if fp.iter().all(|d| d.saturated) {
+            *clipped = true;
+            return fp[0].rgb;
+        }
+        let j = (0..n).rev().find(|&j| !fp[j].saturated).unwrap_or(0);
+        return fp[j].rgb;
+    }
+    // Robust reference: the plain median of the frames' estimates when at least
+    // three frames are usable (a single ghost cannot move it, however precise
+    // it is), else the more precise frame; its own variance joins the test.
+    let (m0, var_ref) = if count >= 3 {
+        let m = lower_median(&mut estimates[..count]);
+        let j = fp.iter().position(|d| valid(d) && d.estimate == m).unwrap_or(0);
+        (m, variance(m, gains[j], fp[j].quantisation_variance, opts))
+    } else {
+        let mut items = [(0.0, 0.0); 2];
+        let mut c = 0;
+        for (j, d) in fp.iter().enumerate().filter(|(_, d)| valid(d)) {
+            items[c] = (d.estimate, 1.0 / variance(d.estimate, gains[j], d.quantisation_variance, opts));
+            c += 1;
+        }
+        (weighted_median(&mut items[..c]), 0.0)
+    };
+    let tol = opts.ghost_relative_tolerance * m0;
+    let mut num = [0.0f64; 3];
+    let mut den = 0.0f64;
+    let mut dropped = 0u32;
+    for (j, d) in fp.iter().enumerate() {
+        if !valid(d) {
+            continue;
+        }
+        let var = variance(m0, gains[j], d.quantisation_variance, opts);
+        if (d.estimate - m0).abs() > opts.ghost_sigma * (var + var_ref + tol * tol).sqrt() {
+            dropped += 1;
+            continue;
+        }
+        let wt = 1.0 / var;
+        for c in 0..3 {
+            num[c] += wt * d.rgb[c];
+        }
+        den += wt;
+    }
+    *rejected = dropped.min(255) as u8;
+    if den > 0.0 {
+        num.map(|v| v / den)
+    } else {
+        // Every frame rejected (cannot happen for the median frame itself,
+        // but guard against rounding): fall back to the median's frame.
+        let j = fp.iter().position(|d| valid(d) && d.estimate == m0).unwrap_or(0);
+        fp[j].rgb
+    }
 }
