@@ -293,3 +293,29 @@ fn merge_pixel(fp: &[FramePixel], gains: &[f64], opts: &MergeOptions, estimates:
         fp[j].rgb
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// `lower_median` must return the very value (same bits) the sort-based `weighted_median`
+    /// with unit weights returns — the robust merge's reference before this optimisation —
+    /// including ties, signed zeros, infinities and NaN (ordered by `total_cmp`). Exact equality:
+    /// both pick one of the inputs, no arithmetic is involved.
+    #[test]
+    fn lower_median_matches_unit_weighted_median() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2010);
+        let specials = [0.0, -0.0, 1.0, 1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, 1e-300];
+        for _ in 0..20_000 {
+            let len = rng.gen_range(1..=20);
+            let values: Vec<f64> = (0..len)
+                .map(|_| if rng.gen_bool(0.3) { specials[rng.gen_range(0..specials.len())] } else { rng.gen_range(-2.0..2.0) })
+                .collect();
+            let mut items: Vec<(f64, f64)> = values.iter().map(|&v| (v, 1.0)).collect();
+            let expected = weighted_median(&mut items);
+            let got = lower_median(&mut values.clone());
+            assert_eq!(got.to_bits(), expected.to_bits(), "{values:?}");
+        }
+    }
+}
