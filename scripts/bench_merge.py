@@ -9,6 +9,7 @@ targets (>= 15x faster than colour-hdri in compat mode, <= 2 GiB peak RSS in bot
 Heavy (several GB for colour-hdri, a few minutes): run it on purpose, not in CI.
 
 Usage: scripts/bench_merge.py [--luxcheck target/release/luxcheck] [--keep DIR] [--size 4000x6000]
+                              [--baseline OLD_BINARY]
 """
 
 import argparse
@@ -93,6 +94,7 @@ def main():
     ap.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"))
     ap.add_argument("--keep", help="keep generated frames in this folder")
     ap.add_argument("--size", default="4000x6000", help="HxW of the frames")
+    ap.add_argument("--baseline", help="another luxcheck binary (e.g. an older build) whose robust mode is timed in the same run")
     ap.add_argument("--generate-only", action="store_true", help="write the frames to --keep and stop")
     ap.add_argument("--colour-hdri-child", nargs="+", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -121,6 +123,18 @@ def main():
         wall, rss, stdout = timed([binary, "--json", "merge", *files, "-o", out, "--mode", mode, "--response", "srgb", *exp])
         j = json.loads(stdout)
         rows[f"luxcheck {mode}"] = (wall, rss, j["read_seconds"] + j["merge_seconds"], j["write_seconds"])
+    if args.baseline:
+        out = tmp / "baseline-robust.exr"
+        wall, rss, stdout = timed([args.baseline, "--json", "merge", *files, "-o", out, "--mode", "robust", "--response", "srgb", *exp])
+        j = json.loads(stdout)
+        rows["baseline robust"] = (wall, rss, j["read_seconds"] + j["merge_seconds"], j["write_seconds"])
+        import numpy as np
+        import OpenEXR
+
+        # Pixels compared bit for bit (headers may differ, e.g. in the recorded output name).
+        chans = [OpenEXR.File(str(tmp / f), separate_channels=True).channels() for f in ("baseline-robust.exr", "luxcheck-robust.exr")]
+        same = all(np.array_equal(chans[0][c].pixels.view(np.uint32), chans[1][c].pixels.view(np.uint32)) for c in "RGB")
+        print(f"baseline robust pixels bit-identical to luxcheck robust: {same}")
     ref = tmp / "colour-hdri-sample.npy"
     wall, rss, _ = timed([sys.executable, __file__, "--colour-hdri-child", *files, ref])
     inner = json.loads(Path(str(ref) + ".json").read_text())["read_merge_seconds"]
