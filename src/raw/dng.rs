@@ -289,48 +289,28 @@ fn exif_rational(path: &Path, field: &str, r: Rational) -> Result<(u32, u32), Ra
     }
 }
 
+/// The most precise `num/den` with `den` a power of ten (≤ 10⁹) and |num| ≤ `max_num`, if any.
+fn decimal_rational(v: f64, max_num: f64) -> Option<(f64, f64)> {
+    (0..=9).rev().map(|e| 10f64.powi(e)).find_map(|den| {
+        let num = (v * den).round();
+        (num.abs() <= max_num).then_some((num, den))
+    })
+}
+
 /// The most precise `num/den` with `den` a power of ten (≤ 10⁹) whose numerator fits i32.
 fn signed_rational(v: f64) -> (i32, i32) {
-    for den in [
-        1_000_000_000i64,
-        100_000_000,
-        10_000_000,
-        1_000_000,
-        100_000,
-        10_000,
-        1000,
-        100,
-        10,
-        1,
-    ] {
-        let num = (v * den as f64).round();
-        if num.abs() <= i32::MAX as f64 {
-            return (num as i32, den as i32);
-        }
+    match decimal_rational(v, i32::MAX as f64) {
+        Some((num, den)) => (num as i32, den as i32),
+        None => (if v < 0.0 { i32::MIN + 1 } else { i32::MAX }, 1),
     }
-    (if v < 0.0 { i32::MIN + 1 } else { i32::MAX }, 1)
 }
 
 /// The most precise `num/den` with `den` a power of ten (≤ 10⁹) whose numerator fits u32.
 fn unsigned_rational(v: f64) -> (u32, u32) {
-    for den in [
-        1_000_000_000u64,
-        100_000_000,
-        10_000_000,
-        1_000_000,
-        100_000,
-        10_000,
-        1000,
-        100,
-        10,
-        1,
-    ] {
-        let num = (v * den as f64).round();
-        if num <= u32::MAX as f64 {
-            return (num as u32, den as u32);
-        }
+    match decimal_rational(v, u32::MAX as f64) {
+        Some((num, den)) => (num as u32, den as u32),
+        None => (u32::MAX, 1),
     }
-    (u32::MAX, 1)
 }
 
 fn exif_entries(path: &Path, e: &ExifExposure) -> Result<Vec<(u16, Field)>, RawError> {

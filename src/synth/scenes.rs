@@ -559,10 +559,10 @@ impl Scene {
     }
 }
 
-/// Weighted sub-pixel average of `f(θ, φ)` over pixel (j, k) of an (h, w) panorama with an
-/// `n × n` rule: cos θ-weighted above the horizon (upper part only for a horizon row), solid
-/// angle below. `gauss` picks Gauss–Legendre nodes (smooth f) or midpoints (indicator f).
-fn pixel_average(j: usize, k: usize, h: usize, w: usize, n: usize, gauss: bool, f: &dyn Fn(f64, f64) -> f64) -> f64 {
+/// The zenith-angle band [θ₀, θ₁] of row `j` of `h` that the pixel rules integrate, and whether
+/// it lies above the horizon: a row straddling the horizon keeps its upper part (θ₁ = π/2),
+/// a row below it starts at π/2 at the earliest.
+fn pixel_theta_band(j: usize, h: usize) -> (f64, f64, bool) {
     let band = PI / h as f64;
     let (mut t0, mut t1) = (j as f64 * band, (j + 1) as f64 * band);
     let above = 2 * j < h;
@@ -572,6 +572,14 @@ fn pixel_average(j: usize, k: usize, h: usize, w: usize, n: usize, gauss: bool, 
     if !above {
         t0 = t0.max(PI / 2.0);
     }
+    (t0, t1, above)
+}
+
+/// Weighted sub-pixel average of `f(θ, φ)` over pixel (j, k) of an (h, w) panorama with an
+/// `n × n` rule: cos θ-weighted above the horizon (upper part only for a horizon row), solid
+/// angle below. `gauss` picks Gauss–Legendre nodes (smooth f) or midpoints (indicator f).
+fn pixel_average(j: usize, k: usize, h: usize, w: usize, n: usize, gauss: bool, f: &dyn Fn(f64, f64) -> f64) -> f64 {
+    let (t0, t1, above) = pixel_theta_band(j, h);
     let (p0, p1) = (k as f64 * 2.0 * PI / w as f64, (k + 1) as f64 * 2.0 * PI / w as f64);
     let nodes: Vec<(f64, f64)> = if gauss {
         let (x, wt) = gauss_legendre(n);
@@ -620,15 +628,7 @@ fn render_cie_clear(cie: &CieSky, values: &mut ndarray::Array2<f64>) {
 /// (`∫ sin θ cos θ = Δ(sin²θ)/2`, `∫ sin θ = −Δ cos θ`). Disc edges along θ (e.g. a sun at a
 /// pole) are therefore exact; only the φ direction is sampled.
 fn sun_pixel_coverage(j: usize, k: usize, h: usize, w: usize, n: usize, s: [f64; 3], cos_alpha: f64) -> f64 {
-    let band = PI / h as f64;
-    let (mut t0, mut t1) = (j as f64 * band, (j + 1) as f64 * band);
-    let above = 2 * j < h;
-    if above && 2 * (j + 1) > h {
-        t1 = PI / 2.0;
-    }
-    if !above {
-        t0 = t0.max(PI / 2.0);
-    }
+    let (t0, t1, above) = pixel_theta_band(j, h);
     let weight = |a: f64, b: f64| {
         if above {
             (b.sin().powi(2) - a.sin().powi(2)) / 2.0
