@@ -1,10 +1,16 @@
 //! luxcheck: checks whether HDR captures are photometrically honest.
 //!
-//! Data flows one way, one module per stage:
+//! Data flows one way, one module per stage, and no module imports a later one:
 //! [`manifest`] → load ([`image`], [`raw`], [`merge`]) → calibrate and expose
-//! ([`photometry`]) → view ([`geometry`]) → [`compare`] → [`report`].
+//! ([`photometry`]) → view ([`geometry`]) → [`compare`] → [`explain`] → [`results`] →
+//! [`report`].
+//!
+//! [`harness`] runs those stages for one capture (inputs → prediction → comparison →
+//! explanation → assessment → a result row per frame and method); [`run`] is the batch (plan,
+//! execute in parallel with a [`journal`], finish into the report); [`cli`] is the command-line
+//! front end the binary calls, and parses arguments and formats outcomes only.
 //! [`synth`] makes ground-truth captures and the speed-vs-accuracy sweeps (`synth::sweep`);
-//! [`cli`] is the command-line front end the binary calls.
+//! [`util`] holds atomic file output.
 
 pub mod cli;
 pub mod compare;
@@ -18,6 +24,8 @@ pub mod merge;
 pub mod photometry;
 pub mod raw;
 pub mod report;
+pub mod results;
+pub mod run;
 pub mod synth;
 pub mod util;
 

@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use luxcheck::journal::{Journal, JOURNAL_FILE};
-use luxcheck::report::RunSummary;
+use luxcheck::results::RunSummary;
 
 /// Captures in the fixture: enough that an interrupt after two leaves some unstarted.
 const CAPTURES: usize = 12;
@@ -318,7 +318,7 @@ fn merge_results_joins_complete_shards_and_refuses_every_bad_set() {
     let inc = dir.path().join("inc");
     std::fs::create_dir_all(&inc).unwrap();
     let mut s = RunSummary::read(&shard(1)).unwrap();
-    s.incomplete = Some(luxcheck::report::Incomplete { reason: "interrupted by SIGINT".into(), captures_total: 4, captures_done: 1, captures_not_started: 3, captures_abandoned: 0 });
+    s.incomplete = Some(luxcheck::results::Incomplete { reason: "interrupted by SIGINT".into(), captures_total: 4, captures_done: 1, captures_not_started: 3, captures_abandoned: 0 });
     s.write(&inc.join("summary.json")).unwrap();
     refused(&[p(&shard(0)), p(&inc), p(&shard(2))], "incomplete");
     // A shard of a different input set: shard 1/3 of the captures without c00.

@@ -147,9 +147,9 @@ fn no_explain_and_mc_samples_options() {
     }
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    assert_eq!(header, luxcheck::report::csv_out::CSV_COLUMNS.to_vec(), "CSV header and CSV_COLUMNS disagree");
+    assert_eq!(header, luxcheck::results::columns::header(), "CSV header and the column table disagree");
     assert_eq!(&header[..3], &["capture_id", "frame", "method"], "existing columns keep their order");
-    assert_eq!(header.last(), Some(&"budget_top_input"));
+    assert_eq!(header.last(), Some(&"model_error"), "model_error (why the models could not be fitted) is the last column");
 }
 
 #[test]

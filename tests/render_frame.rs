@@ -9,7 +9,8 @@ mod common;
 
 use std::path::Path;
 
-use luxcheck::harness::{check_capture, RunOptions};
+use luxcheck::harness::{check_capture, NoImages};
+use luxcheck::results::parameters::RunParameters;
 use luxcheck::image::{write_exr, ExrSample};
 use luxcheck::manifest::{load_manifest, parse_manifest};
 use luxcheck::photometry::IlluminanceMethod;
@@ -54,11 +55,11 @@ fn manifest(dir: &Path, frames: &str) -> std::path::PathBuf {
 
 const LENS: &str = "lens = { focal_length_mm = 24, sensor_width_mm = 36, sensor_height_mm = 24, image_distance_m = 0.024 }";
 
-fn run(path: &Path) -> Vec<luxcheck::report::ResultRow> {
+fn run(path: &Path) -> Vec<luxcheck::results::ResultRow> {
     let entries = load_manifest(path);
     let capture = entries.into_iter().next().unwrap().unwrap();
-    let opts = RunOptions { methods: vec![IlluminanceMethod::Exact], plots: false, mc_samples: 50, ..Default::default() };
-    check_capture(&capture, &opts)
+    let params = RunParameters { methods: vec![IlluminanceMethod::Exact], plots: false, mc_samples: 50, ..Default::default() };
+    check_capture(&capture, &params, &NoImages, None)
 }
 
 #[test]

@@ -1,18 +1,11 @@
-//! `luxcheck merge-results DIR… -o OUT`: join the outputs of sharded runs into one report.
-//!
-//! Every folder is read and checked before anything is written: a missing or malformed
-//! `summary.json`, an incomplete (interrupted) shard, shards of different input sets or
-//! parameters, an incomplete set of shards (the missing ones are named) and a row in two
-//! shards are errors (exit 2) that leave the output folder untouched.
+//! `luxcheck merge-results DIR… -o OUT`: join the outputs of sharded runs into one report
+//! ([`crate::run::merge`]). Every folder is checked before anything is written; a bad set of
+//! shards is an error (exit 2) that leaves the output folder untouched.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::Context;
-
-use super::{Global, Outcome};
-use crate::report::{self, Counts, RunSummary, SUMMARY_FILE};
+use super::{run_outcome, Global, Outcome};
 
 /// Arguments of `luxcheck merge-results`.
 #[derive(Debug, clap::Args)]
@@ -25,102 +18,9 @@ pub struct Args {
     pub output: PathBuf,
 }
 
-/// The shard `I/N` of a summary's parameters, if it was a sharded run.
-fn shard_of(s: &RunSummary, file: &std::path::Path) -> anyhow::Result<Option<(usize, usize)>> {
-    let Some(v) = s.parameters.get("shard") else { return Ok(None) };
-    let text = v.as_str().unwrap_or_default();
-    match super::batch::parse_shard(text) {
-        Ok(super::batch::ShardArg::Fixed(i, n)) => Ok(Some((i, n))),
-        _ => anyhow::bail!("{}: parameters.shard is {v}: expected \"I/N\"", file.display()),
-    }
-}
-
-/// Joins the summaries of `runs` (each a folder or a summary.json), checking they are the
-/// complete, disjoint shards of one input set.
-pub fn merge_summaries(runs: &[PathBuf]) -> anyhow::Result<RunSummary> {
-    let mut read: Vec<(PathBuf, RunSummary)> = Vec::new();
-    for dir in runs {
-        let file = if dir.is_dir() { dir.join(SUMMARY_FILE) } else { dir.clone() };
-        let s = RunSummary::read(&file).map_err(|e| anyhow::anyhow!("{e}: expected the summary.json of a finished `luxcheck run` (did this shard fail or not run?)"))?;
-        if let Some(inc) = &s.incomplete {
-            anyhow::bail!("{}: this run is incomplete ({}; {} of {} captures): complete it with `luxcheck run --resume` before merging", file.display(), inc.reason, inc.captures_done, inc.captures_total);
-        }
-        read.push((file, s));
-    }
-    // Same parameters (but the shard) and the same input set.
-    let strip = |s: &RunSummary| {
-        let mut p = s.parameters.clone();
-        p.remove("shard");
-        p
-    };
-    let (first_file, first) = &read[0];
-    for (file, s) in &read[1..] {
-        let (a, b) = (strip(first), strip(s));
-        if a != b {
-            let key = a.keys().chain(b.keys()).find(|k| a.get(*k) != b.get(*k)).cloned().unwrap_or_default();
-            let show = |p: &BTreeMap<String, serde_json::Value>| p.get(&key).map(|v| v.to_string()).unwrap_or("unset".into());
-            let what = if key == "input_set" { "different input sets" } else { "different parameters" };
-            anyhow::bail!("{} and {} come from {what}: {key} is {} vs {}; shards must be runs of the same inputs with the same flags", first_file.display(), file.display(), show(&a), show(&b));
-        }
-    }
-    // A sharded set must be complete: every index 0..N exactly once.
-    let shards: Vec<Option<(usize, usize)>> = read.iter().map(|(f, s)| shard_of(s, f)).collect::<anyhow::Result<_>>()?;
-    if shards.iter().any(|s| s.is_some()) {
-        let mut have: BTreeMap<usize, &PathBuf> = BTreeMap::new();
-        let n = shards.iter().flatten().map(|s| s.1).next().unwrap_or(0);
-        for ((file, _), s) in read.iter().zip(&shards) {
-            let Some((i, count)) = s else { anyhow::bail!("{}: not a shard (no parameters.shard), but other folders are shards of {n}", file.display()) };
-            anyhow::ensure!(*count == n, "{}: shard {i}/{count}, but {} is a shard of {n}", file.display(), read[0].0.display());
-            if let Some(other) = have.insert(*i, file) {
-                anyhow::bail!("shard {i}/{n} given twice: {} and {}", other.display(), file.display());
-            }
-        }
-        let missing: Vec<String> = (0..n).filter(|i| !have.contains_key(i)).map(|i| format!("{i}/{n}")).collect();
-        if !missing.is_empty() {
-            anyhow::bail!("incomplete set of shards: missing shard {} of {n} (given: {}); pass every shard's folder", missing.join(", "), have.keys().map(|i| format!("{i}/{n}")).collect::<Vec<_>>().join(", "));
-        }
-    }
-    let mut merged = RunSummary::default();
-    let mut seen = BTreeMap::new();
-    for (file, s) in read {
-        if merged.tool.is_empty() {
-            merged.tool = s.tool.clone();
-            merged.started = s.started.clone();
-            merged.parameters = strip(&s);
-        }
-        merged.seconds += s.seconds;
-        merged.inputs.extend(s.inputs.iter().cloned());
-        for row in s.rows {
-            if let Some(first) = seen.insert(row.key(), file.clone()) {
-                anyhow::bail!("row {:?} is in both {} and {}: shards must be disjoint", row.key(), first.display(), file.display());
-            }
-            merged.rows.push(row);
-        }
-    }
-    merged.inputs.sort();
-    merged.inputs.dedup();
-    merged.rows.sort_by(|a, b| (&a.capture_id, a.frame, &a.method).cmp(&(&b.capture_id, b.frame, &b.method)));
-    merged.counts = Counts::of(&merged.rows);
-    Ok(merged)
-}
-
 /// Runs `luxcheck merge-results`.
 pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     let start = Instant::now();
-    let merged = merge_summaries(&args.runs)?;
-    let plots_out = args.output.join("plots");
-    std::fs::create_dir_all(&plots_out).with_context(|| format!("cannot create {}", plots_out.display()))?;
-    for dir in &args.runs {
-        let dir = if dir.is_dir() { dir.clone() } else { dir.parent().map(|p| p.to_path_buf()).unwrap_or_default() };
-        for row in merged.rows.iter() {
-            for plot in &row.plots {
-                let (from, to) = (dir.join(plot), args.output.join(plot));
-                if from != to && from.exists() {
-                    std::fs::copy(&from, &to).with_context(|| format!("cannot copy {} to {}", from.display(), to.display()))?;
-                }
-            }
-        }
-    }
-    report::write_run_outputs(&args.output, &merged)?;
-    super::run::finish(&merged, &args.output, start.elapsed().as_secs_f64())
+    let merged = crate::run::merge::merge_runs(&args.runs, &args.output)?;
+    run_outcome(&merged, &args.output, start.elapsed().as_secs_f64())
 }

@@ -5,7 +5,8 @@
 
 use clap::{Parser, Subcommand};
 
-pub mod batch;
+pub use outcome::{exit_code, run_outcome, EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_INCONCLUSIVE, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK};
+
 pub mod calibrate;
 pub mod compare;
 pub mod develop;
@@ -15,27 +16,12 @@ pub mod illuminance;
 pub mod inspect;
 pub mod merge;
 pub mod merge_results;
+mod outcome;
 pub mod report;
 pub mod run;
 pub mod sweep;
 pub mod synth;
 pub mod write_test_dng;
-
-/// Exit code: everything checked passed.
-pub const EXIT_OK: u8 = 0;
-/// Exit code: the run completed but a capture failed its tier, or `compare` found a regression.
-pub const EXIT_CHECK_FAILED: u8 = 1;
-/// Exit code: bad input (unreadable file, invalid value, bad manifest) or usage error.
-pub const EXIT_BAD_INPUT: u8 = 2;
-/// Exit code: luxcheck itself failed (a bug); the message says so.
-pub const EXIT_INTERNAL: u8 = 3;
-/// Exit code of `luxcheck run` stopped by SIGINT or SIGTERM (128 + SIGINT, the shell's
-/// convention): the report in the folder holds the finished captures and is marked
-/// incomplete; `--resume` completes it.
-pub const EXIT_INTERRUPTED: u8 = 130;
-/// Exit code: the run completed and nothing failed, but a capture was `inconclusive` (no pixel
-/// unsaturated in both frames, so clipping may hide any error). Codes 2 and 1 take precedence.
-pub const EXIT_INCONCLUSIVE: u8 = 4;
 
 /// luxcheck — checks whether HDR captures are photometrically honest.
 #[derive(Debug, Parser)]

@@ -1,68 +1,32 @@
-//! The harness: for each capture, calibrate the HDRI to the meter reading, image it through the
-//! ISO 12232 model with each raw frame's settings and view, and compare with the raw frame.
+//! The harness: one capture at a time, calibrate the HDRI to the meter reading, image it
+//! through the ISO 12232 model with each frame's settings and view, compare with the frame,
+//! explain the disagreement and assess it.
 //!
-//! Stages run in the design's order — manifest → load → calibrate → expose → view → compare —
-//! and each capture is independent: captures run in parallel (rayon; memory is bounded by the
-//! thread count, one capture per thread), and a capture that fails (bad file, missing EXIF, a
-//! decoder panic) becomes failed rows with its error while the run goes on.
+//! [`check_capture`] loads the panorama once ([`capture`]); each frame then goes through named
+//! stages with typed outputs ([`stages`]): inputs (the frame developed or loaded
+//! ([`load_frame`], [`load_render`]), its settings ([`setup`]), the view rendered) → prediction
+//! → comparison → explanation → assessment (flags, unclipped scale, tier) → a result row. The
+//! harness computes and never writes a file: each frame's images go to a [`FrameSink`] (the
+//! report's plots implement it), as ripgrep's searcher hands matches to a `Sink`.
+//!
+//! Captures are independent (the run checks them in parallel), and a capture that fails (bad
+//! file, missing EXIF, a decoder panic) becomes failed rows with its error.
 
 mod bracket;
 mod capture;
 mod frame;
 mod render_frame;
+mod setup;
+mod sink;
+mod stages;
 mod timing;
 
 pub use bracket::merge_bracket;
 pub use capture::check_capture;
 pub use frame::{load_frame, LoadedFrame};
 pub use render_frame::{load_render, RenderInfo};
-
-use std::path::PathBuf;
-
-use serde::Serialize;
-
-use crate::compare::{CompareOptions, Tier};
-use crate::photometry::IlluminanceMethod;
-
-/// Default Monte Carlo sample count of the uncertainty budget.
-pub const DEFAULT_MC_SAMPLES: usize = 1000;
-
-/// Settings of a run.
-#[derive(Debug, Clone, Serialize)]
-pub struct RunOptions {
-    /// Calibration methods; one result row per frame and method.
-    pub methods: Vec<IlluminanceMethod>,
-    /// Worst tier that still passes.
-    pub require_tier: Tier,
-    /// Comparison settings (bootstrap, tiles, seed, noise floor).
-    pub compare: CompareOptions,
-    /// Write per-frame plots.
-    pub plots: bool,
-    /// Folder the run writes into (plots go to `plots/` inside it).
-    pub out_dir: PathBuf,
-    /// Fit the explanatory models and run the uncertainty budget ([`crate::explain`]).
-    pub explain: bool,
-    /// Monte Carlo samples of the uncertainty budget (seeded by `compare.seed`).
-    pub mc_samples: usize,
-    /// Where each capture draws its progress bar (stderr); `None` draws nothing.
-    #[serde(skip)]
-    pub progress: Option<indicatif::MultiProgress>,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        Self {
-            methods: vec![IlluminanceMethod::Exact, IlluminanceMethod::Lagarde2016],
-            require_tier: Tier::B,
-            compare: CompareOptions::default(),
-            plots: true,
-            out_dir: PathBuf::from("reports/run"),
-            explain: true,
-            mc_samples: DEFAULT_MC_SAMPLES,
-            progress: None,
-        }
-    }
-}
+pub use sink::{FrameImages, FrameSink, NoImages};
+pub use stages::RENDER_SUPERSAMPLING;
 
 /// Thresholds of the image-based QA flags (documented in the README).
 pub mod thresholds {

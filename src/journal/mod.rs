@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::report::ResultRow;
+use crate::results::ResultRow;
 
 /// File name of the journal inside a run folder.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
@@ -147,9 +147,10 @@ impl CaptureRecord {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct End {
     /// Wall time of the run, s.
+    #[serde(with = "crate::util::float_json::number")]
     pub seconds: f64,
     /// Set when the run stopped before checking every capture.
-    pub incomplete: Option<crate::report::Incomplete>,
+    pub incomplete: Option<crate::results::Incomplete>,
     /// Keys of the captures in this run's report (earlier records of captures no longer among
     /// its inputs stay in the journal but not in the report).
     #[serde(default)]
@@ -247,21 +248,21 @@ pub fn summary_of(
     inputs: Vec<String>,
     parameters: BTreeMap<String, serde_json::Value>,
     seconds: f64,
-    incomplete: Option<crate::report::Incomplete>,
-) -> crate::report::RunSummary {
+    incomplete: Option<crate::results::Incomplete>,
+) -> crate::results::RunSummary {
     let latest = journal.latest();
     let mut rows: Vec<ResultRow> = match keys {
         Some(keys) => keys.iter().filter_map(|k| latest.get(k)).flat_map(|r| r.rows.iter().cloned()).collect(),
         None => latest.values().flat_map(|r| r.rows.iter().cloned()).collect(),
     };
     rows.sort_by(|a, b| (&a.capture_id, a.frame, &a.method).cmp(&(&b.capture_id, b.frame, &b.method)));
-    crate::report::RunSummary {
+    crate::results::RunSummary {
         tool: format!("luxcheck {}", env!("CARGO_PKG_VERSION")),
         started,
         seconds,
         inputs,
         parameters,
-        counts: crate::report::Counts::of(&rows),
+        counts: crate::results::Counts::of(&rows),
         rows,
         incomplete,
     }

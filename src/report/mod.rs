@@ -1,156 +1,29 @@
-//! Reports: `results.csv` and `summary.json` for machines, plots and a self-contained
-//! `report.html` for people. Every file is written atomically.
+//! Reports: `results.csv` and `summary.json` for machines, plots, Markdown, JUnit and a
+//! self-contained `report.html` for people, from the results of [`crate::results`] (whose one
+//! column table drives the CSV and the regression gate). Every file is written atomically.
 //!
-//! The record type is [`ResultRow`]: one per capture × frame × illuminance method, or one
-//! failed row per capture that could not be checked (with its error). The harness fills rows;
-//! this module only formats them, and `compare`/`merge-results` read them back from
-//! `summary.json`.
+//! Also here: the per-frame plots the harness hands over ([`PlotSink`]) and the run-against-run
+//! regression gate ([`regression`], `luxcheck compare`).
 
 pub mod chart;
 pub mod csv_out;
 pub mod format;
+mod frame_plots;
 pub mod html;
 pub mod junit;
 pub mod markdown;
 pub mod plots;
-pub mod summary;
+pub mod regression;
 pub mod verdicts;
 mod staging;
 
+pub use frame_plots::PlotSink;
 pub use junit::JUNIT_FILE;
 pub use markdown::MARKDOWN_FILE;
-pub use summary::{Counts, Incomplete, RunSummary, REPORT_FILE, RESULTS_FILE, SUMMARY_FILE};
 
-use serde::{Deserialize, Serialize};
-
-use crate::compare::Flag;
-
-/// The outcome of one capture × frame × method.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct ResultRow {
-    /// Capture id (unique in a run).
-    pub capture_id: String,
-    /// Manifest the capture came from.
-    pub manifest: String,
-    /// Index of the frame within the capture (None for a capture-level failure).
-    pub frame: Option<usize>,
-    /// Illuminance method used for calibration.
-    pub method: Option<String>,
-    /// HDRI file.
-    pub hdri: Option<String>,
-    /// Raw frame file.
-    pub raw: Option<String>,
-    /// Metered upper-hemisphere illuminance, lx.
-    pub lux_measured: Option<f64>,
-    /// HDRI's upper-hemisphere illuminance before calibration, `lagarde2016`.
-    pub ev_lagarde2016: Option<f64>,
-    /// HDRI's upper-hemisphere illuminance before calibration, `exact`.
-    pub ev_exact: Option<f64>,
-    /// Calibration scale applied to the HDRI (lux / E_v by `method`).
-    pub scale: Option<f64>,
-    /// f-number used.
-    pub f_number: Option<f64>,
-    /// Exposure time used, s.
-    pub exposure_time: Option<f64>,
-    /// ISO speed used.
-    pub iso: Option<f64>,
-    /// ND filter, stops.
-    pub nd_stops: Option<f64>,
-    /// ISO 12232 lens factor q used.
-    pub q: Option<f64>,
-    /// Exposure convention of the prediction (`saturation_based_speed`).
-    pub convention: Option<String>,
-    /// Where each exposure setting and the sensor size came from.
-    pub sources: Option<String>,
-    /// Σ min(pred, 1) / Σ min(raw, 1).
-    pub clipped_ratio: Option<f64>,
-    /// log2(pred/raw) statistics.
-    pub log2_mean: Option<f64>,
-    pub log2_median: Option<f64>,
-    pub log2_mad: Option<f64>,
-    pub log2_p05: Option<f64>,
-    pub log2_p95: Option<f64>,
-    /// Tile-bootstrap 95 % CI of `clipped_ratio`.
-    pub ci_low: Option<f64>,
-    pub ci_high: Option<f64>,
-    /// Saturated fractions of the valid pixels.
-    pub frac_sat_pred: Option<f64>,
-    pub frac_sat_raw: Option<f64>,
-    /// pred/raw over the pixels unsaturated in both frames and its 95 % CI
-    /// ([`crate::compare::unclipped`]); absent when too few pixels are unsaturated.
-    #[serde(default)]
-    pub scale_unclipped: Option<f64>,
-    #[serde(default)]
-    pub scale_unclipped_ci_low: Option<f64>,
-    #[serde(default)]
-    pub scale_unclipped_ci_high: Option<f64>,
-    /// How `scale_unclipped` was estimated: `M0` (explanation stage) or `tile_median`.
-    #[serde(default)]
-    pub scale_unclipped_method: Option<String>,
-    /// Accuracy tier (`A`, `B`, `C`, `inconclusive`, `fail`): the worse of the clipped ratio's
-    /// and `scale_unclipped`'s.
-    pub tier: Option<String>,
-    /// `pass`, `fail` (tier worse than required), `inconclusive` (nothing unsaturated to
-    /// check) or `error` (could not be checked).
-    pub verdict: String,
-    /// QA flags with their evidence.
-    pub flags: Vec<Flag>,
-    /// Wall time of this capture's work shared by its rows, s.
-    pub seconds: f64,
-    /// Wall seconds of each stage of this capture (shared by its rows): `read_hdri`, `ev`,
-    /// `hdri_flags`, `develop_frame_<i>`, `render_view_<i>`, `expose`, `compare`, `bootstrap`,
-    /// `flags`, `explain`, `plots`.
-    #[serde(default)]
-    pub timings: std::collections::BTreeMap<String, f64>,
-    /// Why the row could not be computed (verdict `error`).
-    pub error: Option<String>,
-    /// Plot files of this row, relative to the run folder.
-    pub plots: Vec<String>,
-    /// Explanatory model selection and uncertainty budget (absent with `--no-explain`).
-    #[serde(default)]
-    pub explain: Option<crate::explain::Explanation>,
-}
-
-impl ResultRow {
-    /// Key that identifies the row across runs: capture, frame and method.
-    pub fn key(&self) -> (String, Option<usize>, Option<String>) {
-        (self.capture_id.clone(), self.frame, self.method.clone())
-    }
-
-    /// A failed row for a capture that could not be checked.
-    pub fn failed(capture_id: &str, manifest: &str, error: String) -> Self {
-        Self {
-            capture_id: capture_id.to_string(),
-            manifest: manifest.to_string(),
-            verdict: VERDICT_ERROR.to_string(),
-            error: Some(error),
-            ..Default::default()
-        }
-    }
-
-    /// Records the unclipped scale of `evidence` (all four columns empty when there is none).
-    pub fn set_unclipped(&mut self, evidence: &crate::compare::UnclippedEvidence) {
-        let s = evidence.scale.as_ref();
-        self.scale_unclipped = s.map(|s| s.estimate);
-        self.scale_unclipped_ci_low = s.map(|s| s.ci_low);
-        self.scale_unclipped_ci_high = s.map(|s| s.ci_high);
-        self.scale_unclipped_method = s.map(|s| s.method.name().to_string());
-    }
-
-    /// The flags' names joined by `;` (the CSV form).
-    pub fn flag_names(&self) -> String {
-        self.flags.iter().map(|f| f.kind.name()).collect::<Vec<_>>().join(";")
-    }
-}
-
-/// Verdict of a row whose tier meets the requirement.
-pub const VERDICT_PASS: &str = "pass";
-/// Verdict of a row whose tier is worse than required.
-pub const VERDICT_FAIL: &str = "fail";
-/// Verdict of a row that could not be computed.
-pub const VERDICT_ERROR: &str = "error";
-/// Verdict of a row with no pixel unsaturated in both frames (tier `inconclusive`): never a pass.
-pub const VERDICT_INCONCLUSIVE: &str = "inconclusive";
+use crate::results::{ResultRow, RunSummary, REPORT_FILE, RESULTS_FILE, SUMMARY_FILE};
+#[allow(unused_imports)]
+use crate::results::{Counts, Incomplete, VERDICT_ERROR, VERDICT_FAIL, VERDICT_INCONCLUSIVE, VERDICT_PASS};
 
 /// Errors writing reports; each names the file.
 #[derive(Debug, thiserror::Error)]
@@ -163,6 +36,8 @@ pub enum ReportError {
     },
     #[error("{path}: {message}")]
     Format { path: std::path::PathBuf, message: String },
+    #[error(transparent)]
+    Results(#[from] crate::results::ResultsError),
 }
 
 impl ReportError {

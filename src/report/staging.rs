@@ -89,11 +89,12 @@ fn collect_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use crate::report::{write_run_outputs, write_run_outputs_with, ReportOptions, ResultRow, RunSummary, JUNIT_FILE, MARKDOWN_FILE, REPORT_FILE, RESULTS_FILE, SUMMARY_FILE, VERDICT_PASS};
+    use crate::report::{write_run_outputs, write_run_outputs_with, ReportOptions, JUNIT_FILE, MARKDOWN_FILE};
+    use crate::results::{ResultRow, RunSummary, REPORT_FILE, RESULTS_FILE, SUMMARY_FILE, VERDICT_PASS};
 
     fn summary(ratio: f64) -> RunSummary {
         let rows = vec![ResultRow { capture_id: "c".into(), frame: Some(0), method: Some("exact".into()), clipped_ratio: Some(ratio), tier: Some("A".into()), verdict: VERDICT_PASS.into(), ..Default::default() }];
-        RunSummary { counts: crate::report::Counts::of(&rows), rows, ..Default::default() }
+        RunSummary { counts: crate::results::Counts::of(&rows), rows, ..Default::default() }
     }
 
     fn snapshot(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {

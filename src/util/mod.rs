@@ -1,4 +1,7 @@
-//! Small helpers shared by every stage: atomic file output.
+//! Small helpers shared by every stage: atomic file output, and JSON floats that survive
+//! NaN and infinity ([`float_json`]).
+
+pub mod float_json;
 
 use std::io::{self, Write};
 use std::path::Path;

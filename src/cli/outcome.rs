@@ -1,0 +1,75 @@
+//! The outcome of a run folder as `run`, `report` and `merge-results` print it: a table for
+//! people, a JSON summary of counts, and the exit code of the rows ([`crate::run::status`]).
+
+use std::path::Path;
+
+use super::Outcome;
+use crate::results::{RunSummary, REPORT_FILE};
+use crate::run::Status;
+
+/// Exit code: everything checked passed.
+pub const EXIT_OK: u8 = 0;
+/// Exit code: the run completed but a capture failed its tier, or `compare` found a regression.
+pub const EXIT_CHECK_FAILED: u8 = 1;
+/// Exit code: bad input (unreadable file, invalid value, bad manifest) or usage error.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code: luxcheck itself failed (a bug); the message says so.
+pub const EXIT_INTERNAL: u8 = 3;
+/// Exit code of `luxcheck run` stopped by SIGINT or SIGTERM (128 + SIGINT, the shell's
+/// convention): the report in the folder holds the finished captures and is marked
+/// incomplete; `--resume` completes it.
+pub const EXIT_INTERRUPTED: u8 = crate::run::EXIT_INTERRUPTED;
+/// Exit code: the run completed and nothing failed, but a capture was `inconclusive` (no pixel
+/// unsaturated in both frames, so clipping may hide any error). Codes 2 and 1 take precedence.
+pub const EXIT_INCONCLUSIVE: u8 = 4;
+
+/// The exit code of a run's rows: 2 when a capture could not be checked, 1 when one failed its
+/// tier, 4 when none failed but one was inconclusive, else 0.
+pub fn exit_code(status: Status) -> u8 {
+    match status {
+        Status::Error => EXIT_BAD_INPUT,
+        Status::Failed => EXIT_CHECK_FAILED,
+        Status::Inconclusive => EXIT_INCONCLUSIVE,
+        Status::Passed => EXIT_OK,
+    }
+}
+
+/// The outcome of a run folder: the rows as a table, the counts and where the report is.
+pub fn run_outcome(summary: &RunSummary, out_dir: &Path, seconds: f64) -> anyhow::Result<Outcome> {
+    let c = &summary.counts;
+    let exit_code = exit_code(crate::run::status(summary));
+    let mut human = format!("{:<34} {:>5} {:<12} {:>8} {:>19} {:>9} {:>5} {:<7} flags / error\n", "capture", "frame", "method", "ratio", "95 % CI", "unclipped", "tier", "verdict");
+    for r in &summary.rows {
+        let f = |v: Option<f64>| v.filter(|x| x.is_finite()).map(|x| format!("{x:.4}")).unwrap_or_else(|| "—".into());
+        human.push_str(&format!(
+            "{:<34} {:>5} {:<12} {:>8} {:>19} {:>9} {:>5} {:<7} {}\n",
+            r.capture_id,
+            r.frame.map(|f| f.to_string()).unwrap_or_default(),
+            r.method.as_deref().unwrap_or(""),
+            f(r.clipped_ratio),
+            format!("{} – {}", f(r.ci_low), f(r.ci_high)),
+            f(r.scale_unclipped),
+            r.tier.as_deref().unwrap_or(""),
+            r.verdict,
+            r.error.clone().unwrap_or_else(|| r.flag_names().replace(';', ", "))
+        ));
+    }
+    human.push_str(&format!(
+        "\n{} captures, {} rows: {} pass, {} fail, {} inconclusive, {} error ({seconds:.1} s)\nreport: {}\n",
+        c.captures,
+        c.rows,
+        c.pass,
+        c.fail,
+        c.inconclusive,
+        c.error,
+        out_dir.join(REPORT_FILE).display()
+    ));
+    let json = serde_json::json!({
+        "output": out_dir.display().to_string(),
+        "report": out_dir.join(REPORT_FILE).display().to_string(),
+        "counts": c,
+        "seconds": seconds,
+        "exit_code": exit_code,
+    });
+    Ok(Outcome { json, human, exit_code })
+}
