@@ -24,7 +24,9 @@ import warnings
 from pathlib import Path
 
 warnings.filterwarnings("ignore")
-REPO = Path(__file__).resolve().parent.parent
+
+from luxcheck_common import default_luxcheck, read_exr, require_luxcheck  # noqa: E402
+
 TIMES = [1 / 1000, 1 / 500, 1 / 250, 1 / 125, 1 / 60, 1 / 30, 1 / 15]
 N, ISO = 8.0, 100.0
 
@@ -91,7 +93,7 @@ def timed(cmd):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     ap.add_argument("--keep", help="keep generated frames in this folder")
     ap.add_argument("--size", default="4000x6000", help="HxW of the frames")
     ap.add_argument("--baseline", help="another luxcheck binary (e.g. an older build) whose robust mode is timed in the same run")
@@ -103,10 +105,7 @@ def main():
         colour_hdri_merge([Path(f) for f in files], out)
         return 0
     h, w = map(int, args.size.split("x"))
-    binary = Path(args.luxcheck)
-    if not binary.exists():
-        print(f"error: {binary} not found (cargo build --release)")
-        return 2
+    binary = require_luxcheck(args.luxcheck)
     tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_merge_"))
     tmp.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
@@ -129,11 +128,10 @@ def main():
         j = json.loads(stdout)
         rows["baseline robust"] = (wall, rss, j["read_seconds"] + j["merge_seconds"], j["write_seconds"])
         import numpy as np
-        import OpenEXR
 
         # Pixels compared bit for bit (headers may differ, e.g. in the recorded output name).
-        chans = [OpenEXR.File(str(tmp / f), separate_channels=True).channels() for f in ("baseline-robust.exr", "luxcheck-robust.exr")]
-        same = all(np.array_equal(chans[0][c].pixels.view(np.uint32), chans[1][c].pixels.view(np.uint32)) for c in "RGB")
+        base, ours = (read_exr(tmp / f, dtype=np.float32) for f in ("baseline-robust.exr", "luxcheck-robust.exr"))
+        same = np.array_equal(base.view(np.uint32), ours.view(np.uint32))
         print(f"baseline robust pixels bit-identical to luxcheck robust: {same}")
     ref = tmp / "colour-hdri-sample.npy"
     wall, rss, _ = timed([sys.executable, __file__, "--colour-hdri-child", *files, ref])
@@ -142,10 +140,8 @@ def main():
 
     # Agreement of the compat output with colour-hdri on the sampled pixels.
     import numpy as np
-    import OpenEXR
 
-    ch = OpenEXR.File(str(tmp / "luxcheck-compat.exr"), separate_channels=True).channels()
-    ours = np.stack([ch[c].pixels for c in "RGB"], axis=-1)[::97, ::89].astype(np.float64)
+    ours = read_exr(tmp / "luxcheck-compat.exr", dtype=np.float32)[::97, ::89].astype(np.float64)
     theirs = np.load(ref).astype(np.float64)
     agreement = float(np.max(np.abs(ours - theirs) / np.abs(theirs)))
 

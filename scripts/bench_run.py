@@ -40,7 +40,8 @@ from pathlib import Path
 
 warnings.filterwarnings("ignore")
 
-REPO = Path(__file__).resolve().parent.parent
+from luxcheck_common import REPO, default_luxcheck, read_exr, run_luxcheck, write_exr  # noqa: E402
+
 SYNTH = ["--scene", "cie-clear", "--height", "4096", "--view", "0,10,0", "--view", "120,30,0",
          "--frame-size", "6000,4000"]
 
@@ -89,13 +90,8 @@ def read_floor(dngs, exr):
 
 def read_exr_rgb(path):
     import numpy as np
-    import OpenEXR
 
-    with OpenEXR.File(str(path)) as f:
-        ch = f.channels()
-        if "RGB" in ch:
-            return np.asarray(ch["RGB"].pixels, dtype=np.float32)
-        return np.stack([np.asarray(ch[c].pixels, dtype=np.float32) for c in "RGB"], axis=-1)
+    return read_exr(path, dtype=np.float32)
 
 
 def colour_hdri_illuminance(path):
@@ -109,13 +105,7 @@ def colour_hdri_illuminance(path):
 
 
 def write_uncompressed(src, dst):
-    import numpy as np
-    import OpenEXR
-
-    rgb = read_exr_rgb(src).astype(np.float32)
-    header = {"compression": OpenEXR.NO_COMPRESSION, "type": OpenEXR.scanlineimage}
-    with OpenEXR.File(header, {"RGB": rgb}) as f:
-        f.write(str(dst))
+    write_exr(dst, read_exr_rgb(src), compression="none")
 
 
 def median(xs):
@@ -124,7 +114,7 @@ def median(xs):
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--luxcheck", default=str(REPO / "target/release/luxcheck"))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     ap.add_argument("--data", type=Path, default=Path("/work/perf-data/c8k"),
                     help="capture folder (made with `luxcheck synth` if absent)")
     ap.add_argument("--repeat", type=int, default=3)
@@ -135,7 +125,7 @@ def main() -> int:
     data = args.data
     manifest = data / "capture.toml"
     if not manifest.is_file():
-        subprocess.run([lux, "synth", *SYNTH, "-o", str(data), "--quiet"], check=True)
+        run_luxcheck(lux, ["synth", *SYNTH, "-o", data, "--quiet"])
     hdri = data / "scene.exr"
     dngs = sorted((data / "frames").glob("*.dng"))
     flat = data / "scene_uncompressed.exr"

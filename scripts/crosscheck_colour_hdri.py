@@ -27,9 +27,6 @@ Exit status: 0 when every row is within tolerance, 1 otherwise, 2 on a usage/set
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -42,14 +39,13 @@ warnings.filterwarnings("ignore")  # colour's optional-dependency notices
 
 import colour  # noqa: E402
 import colour_hdri  # noqa: E402
-import OpenEXR  # noqa: E402
 from colour_hdri.calibration.absolute_luminance import (  # noqa: E402
     absolute_luminance_calibration_Lagarde2016,
     upper_hemisphere_illuminance_Lagarde2016,
 )
 from colour_hdri.exposure.dsc import q_factor  # noqa: E402
+from luxcheck_common import default_luxcheck, luxcheck_json, read_exr, require_luxcheck, shared_dir, write_exr  # noqa: E402
 
-REPO = Path(__file__).resolve().parent.parent
 SCALAR_TOL = 1e-9
 F32_HALF_ULP = 2.0**-24
 PIXEL_TOL = F32_HALF_ULP + 1e-9
@@ -86,10 +82,7 @@ def relative_error(got: float, reference: float) -> float:
 
 
 def run_json(luxcheck: str, *args: str) -> dict:
-    proc = subprocess.run([luxcheck, "--json", *args], capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"luxcheck {' '.join(args)} exited {proc.returncode}: {proc.stderr.strip()}")
-    return json.loads(proc.stdout)
+    return luxcheck_json(luxcheck, ["--json", *args])
 
 
 # ---------------------------------------------------------------------------- exposure
@@ -190,20 +183,8 @@ def synthetic_images(seed: int = 2016) -> list[tuple[str, np.ndarray]]:
     return [(name, a.astype(np.float32)) for name, a in images]
 
 
-def write_float_exr(path: Path, rgb: np.ndarray) -> None:
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    channels = {"R": rgb[..., 0].copy(), "G": rgb[..., 1].copy(), "B": rgb[..., 2].copy()}
-    with OpenEXR.File(header, channels) as f:
-        f.write(str(path))
-
-
 def read_exr_rgb(path: Path) -> np.ndarray:
-    with OpenEXR.File(str(path)) as f:
-        channels = f.channels()
-        for packed in ("RGB", "RGBA"):
-            if packed in channels:
-                return channels[packed].pixels[..., :3].astype(np.float32)
-        return np.stack([channels[c].pixels for c in "RGB"], axis=-1).astype(np.float32)
+    return read_exr(path, dtype=np.float32)
 
 
 def read_hdri(path: Path) -> np.ndarray:
@@ -214,17 +195,11 @@ def read_hdri(path: Path) -> np.ndarray:
     return imagecodecs.imread(str(path)).astype(np.float32)[..., :3]
 
 
-def shared_dir() -> Path | None:
-    base = Path(os.environ["LUXCHECK_SHARED"]) if "LUXCHECK_SHARED" in os.environ else REPO.parent / "shared"
-    return base if (base / "data" / "hdri").is_dir() else None
-
-
 def real_images() -> list[tuple[str, Path]]:
-    shared = shared_dir()
-    if shared is None:
+    hdri = shared_dir("data/hdri")
+    if hdri is None:
         print("SKIP real HDRIs: ../shared/data/hdri not found (set LUXCHECK_SHARED)")
         return []
-    hdri = shared / "data" / "hdri"
     files = sorted(hdri.glob("polyhaven-1k/*.hdr")) + sorted(hdri.glob("openexr-ilm/*.exr")) + [hdri / "spot1Lux.hdr"]
     return [(str(p.relative_to(hdri)), p) for p in files if p.exists()]
 
@@ -233,7 +208,7 @@ def all_inputs(workdir: Path) -> list[tuple[str, Path, np.ndarray]]:
     inputs = []
     for name, rgb in synthetic_images():
         path = workdir / (name.replace(" ", "_") + ".exr")
-        write_float_exr(path, rgb)
+        write_exr(path, rgb)
         inputs.append((name, path, rgb))
     for name, path in real_images():
         inputs.append((name, path, read_hdri(path)))
@@ -290,7 +265,7 @@ SECTIONS = ("exposure", "hemisphere", "calibration")
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"),
+    parser.add_argument("--luxcheck", default=default_luxcheck(),
                         help="luxcheck binary (default: target/release/luxcheck)")
     parser.add_argument("sections", nargs="*", metavar="SECTION",
                         help=f"sections to run: {', '.join(SECTIONS)} (default: all)")
@@ -299,9 +274,7 @@ def main() -> int:
     if unknown:
         parser.error(f"unknown section(s) {', '.join(unknown)}: choose from {', '.join(SECTIONS)}")
     sections = args.sections or list(SECTIONS)
-    if not Path(args.luxcheck).is_file():
-        print(f"error: luxcheck binary not found at {args.luxcheck} (cargo build --release)", file=sys.stderr)
-        return 2
+    require_luxcheck(args.luxcheck)
 
     started = time.perf_counter()
     table = Table()

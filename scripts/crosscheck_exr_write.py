@@ -23,8 +23,6 @@ Usage: scripts/crosscheck_exr_write.py [--luxcheck target/release/luxcheck]
 """
 
 import argparse
-import json
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -32,15 +30,13 @@ from pathlib import Path
 import numpy as np
 import OpenEXR
 
-REPO = Path(__file__).resolve().parent.parent
+from luxcheck_common import default_luxcheck, luxcheck_json, require_luxcheck
 SIZES = [(601, 401), (17, 3), (2, 1)]
 
 
 def run(cmd):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed: {r.stderr.strip()}")
-    return json.loads(r.stdout)
+    """``cmd`` = [luxcheck, arguments…] with ``--json``: its JSON object (raises when it fails)."""
+    return luxcheck_json(cmd[0], cmd[1:])
 
 
 def check(binary, tmp, width, height, half, rng):
@@ -84,11 +80,9 @@ def check(binary, tmp, width, height, half, rng):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     args = ap.parse_args()
-    if not Path(args.luxcheck).exists():
-        print(f"error: luxcheck binary not found at {args.luxcheck} (build it or pass --luxcheck)")
-        return 1
+    require_luxcheck(args.luxcheck)
     rng = np.random.default_rng(20261216)
     ok = True
     with tempfile.TemporaryDirectory() as d:

@@ -2,8 +2,8 @@
 """An independent end-to-end reference for luxcheck's results (issue 11).
 
 Reproduces every row of luxcheck's ``results.csv`` from the capture manifests with a second
-implementation of the whole chain, written from the definitions (README "How a frame is
-predicted and compared", ``../shared/docs/design.md``), not translated from luxcheck's code:
+implementation of the whole chain, written from the definitions (``docs/reference/method.md``,
+``../shared/docs/design.md``), not translated from luxcheck's code:
 
 1. **HDRI** read with OpenEXR (``.hdr`` with colour's ``read_image``).
 2. **Calibration** ``scale = lux / E_v``: ``lagarde2016`` is colour-hdri 0.2.6's
@@ -16,11 +16,11 @@ predicted and compared", ``../shared/docs/design.md``), not translated from luxc
    (row j, column k) centred at θ = (j+½)π/h from the zenith and longitude λ = (k+½)2π/w − π,
    direction (sin θ sin λ, cos θ, −sin θ cos λ). The camera looks along −z with x right and
    y up; R = R_yaw·R_pitch·R_roll with yaw > 0 turning right (towards +X), pitch > 0 up and
-   roll > 0 clockwise seen from behind (README "Capture manifests", docs/notes/synth.md).
+   roll > 0 clockwise seen from behind (docs/guide/manifests.md, docs/validation/synth.md).
    Rectilinear r = f tan θ, equidistant r = fθ, equisolid r = 2f sin(θ/2); fisheyes see 90°
    off axis at most. Each frame pixel averages n×n (4×4) bilinear samples of the panorama
    (columns wrap, rows clamp). Valid pixels: every sub-sample has a direction, and the pixel
-   is not on the frame's border and all four neighbours are valid (the rule of README step 2,
+   is not on the frame's border and all four neighbours are valid (the rule of docs/reference/method.md step 2,
    "pixels on the edge of the view are left out").
 4. **Exposure** – colour-hdri's ``saturation_based_speed_focal_plane_exposure`` (ISO 12232:
    2019, H·S/78, 1.0 = saturation) on each calibrated channel with the frame's f-number,
@@ -54,7 +54,7 @@ Tolerances (each row of results.csv):
   implementation samples the panorama (sub-sample placement, the bilinear kernel at the poles,
   the fisheye-edge mask, and any future change of the supersampling). Measured on the default
   dataset with this script: 2×2 instead of 4×4 samples moves a ratio by ≤ 1.2e-5, 8×8 by
-  ≤ 3.9e-6 (docs/notes/crosscheck.md), so 0.3 % leaves 250× room for a legitimate change of
+  ≤ 3.9e-6 (docs/validation/crosscheck.md), so 0.3 % leaves 250× room for a legitimate change of
   the sampler, while a 1 % error of q, the yaw's sign or a black level 35+ codes off is
   outside it (the self-test shows each).
 * ``log2_median`` within **0.005** (absolute, stops): a median over ~20 000 pixels moves by
@@ -115,7 +115,9 @@ try:
 except ImportError as exc:  # pragma: no cover - environment problem
     sys.exit(f"crosscheck_harness.py needs scripts/requirements.txt installed: {exc}")
 
-REPO = Path(__file__).resolve().parent.parent
+import luxcheck_common as common  # noqa: E402
+from luxcheck_common import REPO, read_exr  # noqa: E402
+
 SUPERSAMPLE = 4
 NOISE_FLOOR = 1e-4
 TOL_RATIO = 3e-3
@@ -166,16 +168,10 @@ def captures_of(manifest: Path) -> list[dict]:
 def read_float_image(path: Path) -> np.ndarray:
     """(h, w, 3) float64 RGB of an EXR (OpenEXR) or another float image (colour.read_image)."""
     if path.suffix.lower() == ".exr":
-        with OpenEXR.File(str(path)) as f:
-            ch = f.parts[0].channels
-            if "RGB" in ch:
-                return np.asarray(ch["RGB"].pixels, dtype=np.float64)
-            if all(k in ch for k in "RGB"):
-                return np.stack([np.asarray(ch[k].pixels, dtype=np.float64) for k in "RGB"], axis=-1)
-            if "Y" in ch:
-                y = np.asarray(ch["Y"].pixels, dtype=np.float64)
-                return np.stack([y, y, y], axis=-1)
-            raise BadInput(f"{path}: EXR has channels {sorted(ch)}, expected RGB")
+        try:
+            return read_exr(path, dtype=np.float64)
+        except ValueError as exc:  # channels other than RGB, RGBA or Y
+            raise BadInput(str(exc)) from exc
     img = np.asarray(colour.read_image(str(path)), dtype=np.float64)
     return img[..., :3]
 
@@ -198,34 +194,16 @@ def read_tiff_exif(path: Path) -> dict:
     """ExposureTime, FNumber, ISO and FocalLength from a TIFF-based raw (TIFF 6.0 IFDs,
     EXIF 2.3 tags 33434/33437/34855/37386 in IFD0 or the EXIF IFD 34665)."""
     data = path.read_bytes()
-    if data[:2] == b"II":
-        e = "<"
-    elif data[:2] == b"MM":
-        e = ">"
-    else:
+    e = common.tiff_byte_order(data)
+    if e is None:
         return {}
-    sizes = {1: 1, 2: 1, 3: 2, 4: 4, 5: 8, 7: 1, 9: 4, 10: 8, 11: 4, 12: 8}
-
-    def value(typ, count, raw_off):
-        size = sizes.get(typ, 1) * count
-        off = raw_off if size > 4 else None
-        blob = data[off:off + size] if off is not None else None
-        return typ, count, blob
 
     def ifd(offset):
         tags = {}
         if offset <= 0 or offset + 2 > len(data):
             return tags
-        (n,) = struct.unpack_from(e + "H", data, offset)
-        for i in range(n):
-            base = offset + 2 + 12 * i
-            tag, typ, count = struct.unpack_from(e + "HHI", data, base)
-            size = sizes.get(typ, 1) * count
-            if size > 4:
-                (off,) = struct.unpack_from(e + "I", data, base + 8)
-                blob = data[off:off + size]
-            else:
-                blob = data[base + 8:base + 8 + size]
+        for tag, typ, count, at, size in common.ifd_entries(data, offset, e):
+            blob = data[at:at + size]
             if typ in (5, 10) and len(blob) >= 8:
                 num, den = struct.unpack_from(e + ("II" if typ == 5 else "ii"), blob, 0)
                 tags[tag] = num / den if den else None
@@ -542,8 +520,8 @@ def load_frame(frame: dict, base: Path, working, where: str):
         img = np.minimum(img, 1.0)
         if "ev100" in frame:
             ev = parse_number(frame["ev100"], f"{where}.ev100") - parse_number(frame.get("exposure_compensation", 0.0), f"{where}.exposure_compensation")
-            # N = 1, S = 100, t = 2^-(EV100 - EC) s: the camera luxcheck documents (README
-            # "Render frames"), so the f_number/exposure_time/iso columns compare exactly
+            # N = 1, S = 100, t = 2^-(EV100 - EC) s: the camera luxcheck documents
+            # (docs/guide/renderers.md), so the f_number/exposure_time/iso columns compare exactly
             camera = {"f_number": 1.0, "exposure_time": 2.0 ** -ev, "iso": 100.0}
         sat = (img >= 1.0).any(axis=-1)
     elif units in ("luminance", "relative"):
@@ -713,8 +691,8 @@ def write_truth(manifest: Path, caps: list[dict], ours: dict) -> Path:
 def run_luxcheck(luxcheck: str, inputs: list[Path], out: Path, methods: list[str]) -> subprocess.CompletedProcess:
     """``luxcheck run`` of ``inputs`` into ``out`` as this script compares it: no plots, no
     explanation stage (neither changes a compared column), the given methods."""
-    return subprocess.run([luxcheck, "run", *map(str, inputs), "-o", str(out), "--no-plots", "--no-explain", "--quiet",
-                           "--method", ",".join(methods)], capture_output=True, text=True)
+    return common.run_luxcheck(luxcheck, ["run", *inputs, "-o", out, "--no-plots", "--no-explain", "--quiet",
+                                          "--method", ",".join(methods)], ok=None)
 
 
 def read_rows(out: Path) -> list[dict] | None:
@@ -767,7 +745,7 @@ def selftest(luxcheck: str, dataset: Path, ours: dict, methods: list[str]) -> li
 def ev100_variant(luxcheck: str, dataset: Path, methods: list[str]) -> list[str]:
     """The render capture again with its camera as ``ev100 = 13`` (frame 0) and ``ev100 = 14``,
     ``exposure_compensation = 1`` (frame 1) instead of f/1, 1/8192 s, ISO 100: the ``ev100`` key
-    is read as luxcheck's README says (N = 1, S = 100, t = 2^-(EV100 - EC) s) on both sides,
+    is read as docs/guide/renderers.md says (N = 1, S = 100, t = 2^-(EV100 - EC) s) on both sides,
     and every column, f_number/exposure_time/iso included, agrees. Returns the problems."""
     settings = 'f_number = 1.0\nexposure_time = "1/8192"\niso = 100\n'
     with tempfile.TemporaryDirectory(prefix="crosscheck_ev100_") as tmp:
@@ -795,7 +773,7 @@ def ev100_variant(luxcheck: str, dataset: Path, methods: list[str]) -> list[str]
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("inputs", nargs="*", type=Path, help="manifests or folders (default datasets/default)")
-    ap.add_argument("--luxcheck", default=os.environ.get("LUXCHECK_BIN", str(REPO / "target/release/luxcheck")))
+    ap.add_argument("--luxcheck", default=common.default_luxcheck())
     ap.add_argument("--results", type=Path, help="compare with this results.csv instead of running luxcheck")
     ap.add_argument("--write-truth", action="store_true", help=f"write {TRUTH_NAME} beside each manifest")
     ap.add_argument("--methods", default="exact,lagarde2016")

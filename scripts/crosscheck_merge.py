@@ -21,9 +21,6 @@ Usage: scripts/crosscheck_merge.py [--luxcheck target/release/luxcheck]
 """
 
 import argparse
-import json
-import os
-import subprocess
 import sys
 import tempfile
 import warnings
@@ -32,7 +29,6 @@ from pathlib import Path
 warnings.filterwarnings("ignore")
 
 import numpy as np  # noqa: E402
-import OpenEXR  # noqa: E402
 from PIL import Image as PILImage  # noqa: E402
 
 import colour  # noqa: E402
@@ -46,31 +42,16 @@ from colour_hdri.generation import (  # noqa: E402
 )
 from colour_hdri.utilities import Image, Metadata  # noqa: E402
 from colour_hdri.utilities.image import _luminance_average_key  # noqa: E402
+from luxcheck_common import default_luxcheck, luxcheck_json, read_exr, require_luxcheck, write_exr  # noqa: E402
+from luxcheck_common import shared_dir  # noqa: E402
 
 TOLERANCE = 1e-6
-REPO = Path(__file__).resolve().parent.parent
 WEIGHTINGS = {
     "debevec1997": weighting_function_Debevec1997,
     "hat": hat_function,
     "normal": normal_distribution_function,
     "double-sigmoid": double_sigmoid_anchored_function,
 }
-
-
-def shared_dir() -> Path:
-    env = os.environ.get("LUXCHECK_SHARED")
-    return Path(env) if env else REPO.parent / "shared"
-
-
-def read_exr(path: Path) -> np.ndarray:
-    f = OpenEXR.File(str(path), separate_channels=True)
-    ch = f.channels()
-    return np.stack([ch[c].pixels for c in "RGB"], axis=-1).astype(np.float64)
-
-
-def write_exr(path: Path, rgb: np.ndarray) -> None:
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    OpenEXR.File(header, {"RGB": rgb.astype(np.float32)}).write(str(path))
 
 
 def colour_hdri_merge(frames, exposures, weighting, cctf=None, crfs=None):
@@ -84,17 +65,14 @@ def colour_hdri_merge(frames, exposures, weighting, cctf=None, crfs=None):
     return image_stack_to_HDRI(stack, WEIGHTINGS[weighting], crfs)
 
 
-def run_luxcheck(binary, files, out, weighting, response, exposures):
-    cmd = [str(binary), "--json", "merge", *map(str, files), "-o", str(out), "--mode", "compat",
-           "--weighting", weighting, "--response", response]
+def luxcheck_merge(binary, files, out, weighting, response, exposures):
+    """``luxcheck merge --mode compat`` of ``files`` into ``out``; returns the merged pixels."""
+    args = ["--json", "merge", *files, "-o", out, "--mode", "compat", "--weighting", weighting, "--response", response]
     if exposures:  # otherwise luxcheck reads EXIF
-        cmd += ["--f-number", ",".join(str(e[0]) for e in exposures),
-                "--exposure-time", ",".join(repr(e[1]) for e in exposures),
-                "--iso", ",".join(str(e[2]) for e in exposures)]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"luxcheck failed ({proc.returncode}): {proc.stderr.strip()}")
-    json.loads(proc.stdout)
+        args += ["--f-number", ",".join(str(e[0]) for e in exposures),
+                 "--exposure-time", ",".join(repr(e[1]) for e in exposures),
+                 "--iso", ",".join(str(e[2]) for e in exposures)]
+    luxcheck_json(binary, args)
     return read_exr(out)
 
 
@@ -116,19 +94,16 @@ def synthetic_scene(rng, h=48, w=64):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     args = ap.parse_args()
-    binary = Path(args.luxcheck)
-    if not binary.exists():
-        print(f"error: luxcheck binary not found at {binary} (build it or pass --luxcheck)")
-        return 2
+    binary = require_luxcheck(args.luxcheck)
     rows = []  # (case, weighting, max rel error, gated)
     rng = np.random.default_rng(20261214)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         # --- frobisher -------------------------------------------------------------------
-        fro = shared_dir() / "data" / "brackets" / "frobisher" / "frobisher_001"
-        if fro.is_dir():
+        fro = shared_dir("data/brackets/frobisher/frobisher_001")
+        if fro is not None:
             jpgs = [fro / f"IMG_26{i:02d}.jpg" for i in (0, 1, 2)]
             exposures = [(8.0, 0.125, 100.0), (8.0, 1.0, 100.0), (8.0, 8.0, 100.0)]
             codes = [np.asarray(PILImage.open(p).convert("RGB")) for p in jpgs]
@@ -140,7 +115,7 @@ def main():
             frames = [c / 255.0 for c in codes]
             for wname in WEIGHTINGS:
                 ref = colour_hdri_merge(frames, exposures, wname, cctf=colour.models.eotf_sRGB)
-                ours = run_luxcheck(binary, pngs, tmp / "fro.exr", wname, "srgb", exposures)
+                ours = luxcheck_merge(binary, pngs, tmp / "fro.exr", wname, "srgb", exposures)
                 rows.append(("frobisher (same decoded pixels)", wname, rel_err(ours, ref), True))
             # Response recovered from the frames (camera_response_functions_Debevec1997), then the
             # merge with those CRFs, on both sides.
@@ -151,15 +126,15 @@ def main():
             crfs = camera_response_functions_Debevec1997(stack)
             for wname in WEIGHTINGS:
                 ref = colour_hdri_merge(frames, exposures, wname, crfs=crfs)
-                ours = run_luxcheck(binary, pngs, tmp / "fro_crf.exr", wname, "debevec1997", exposures)
+                ours = luxcheck_merge(binary, pngs, tmp / "fro_crf.exr", wname, "debevec1997", exposures)
                 rows.append(("frobisher, response recovered (Debevec 1997)", wname, rel_err(ours, ref), True))
             ref = colour_hdri_merge(frames, exposures, "debevec1997", cctf=colour.models.eotf_sRGB)
-            ours = run_luxcheck(binary, jpgs, tmp / "froj.exr", "debevec1997", "srgb", [])
+            ours = luxcheck_merge(binary, jpgs, tmp / "froj.exr", "debevec1997", "srgb", [])
             diff = np.abs(ours - ref) / ref
             rows.append((f"frobisher JPEGs decoded by each (info: median {np.median(diff):.1e}, p99 {np.percentile(diff, 99):.1e})",
                          "debevec1997", rel_err(ours, ref), False))
         else:
-            print(f"SKIP frobisher case: {fro} not found (set LUXCHECK_SHARED)")
+            print("SKIP frobisher case: ../shared/data/brackets/frobisher/frobisher_001 not found (set LUXCHECK_SHARED)")
 
         # --- synthetic 8-bit with a polynomial camera response ------------------------------
         rsp = tmp / "synthetic.rsp"
@@ -185,7 +160,7 @@ def main():
         exp_in_file_order = [exposures[k] for k in order]
         for wname in WEIGHTINGS:
             ref = colour_hdri_merge(frames8, exp_in_file_order, wname, crfs=crfs)
-            ours = run_luxcheck(binary, files, tmp / "syn8.exr", wname, str(rsp), exp_in_file_order)
+            ours = luxcheck_merge(binary, files, tmp / "syn8.exr", wname, str(rsp), exp_in_file_order)
             rows.append(("synthetic 8-bit, polynomial CRF", wname, rel_err(ours, ref), True))
 
         # --- synthetic linear float EXR ------------------------------------------------------
@@ -198,7 +173,7 @@ def main():
             framesf.append(lin.astype(np.float64))
         for wname in WEIGHTINGS:
             ref = colour_hdri_merge(framesf, exposures, wname)
-            ours = run_luxcheck(binary, files, tmp / "synf.exr", wname, "linear", exposures)
+            ours = luxcheck_merge(binary, files, tmp / "synf.exr", wname, "linear", exposures)
             rows.append(("synthetic float EXR, linear", wname, rel_err(ours, ref), True))
 
     width = max(len(r[0]) for r in rows)

@@ -27,7 +27,7 @@ Missing factor: the same renders written as L / 2^EV100 (the 1.2 left out, as Un
 must read 1/1.2 of that (within 0.5 % of the same-render formula with k/1.2), fail tier B, and
 the row's explanation must name `missing_saturation_factor`.
 
-Axis convention (marker test, below, and docs/mitsuba-axes.md): with an identity envmap
+Axis convention (marker test, below, and docs/validation/mitsuba-axes.md): with an identity envmap
 transform, Mitsuba's panorama centre column is seen along world +Z and columns increase to
 the image's right when looking along +Z with +Y up; luxcheck's centre column is -Z. So luxcheck
 direction (x, y, z) is Mitsuba (-x, y, -z) (180 deg about +Y), and a luxcheck view R
@@ -50,7 +50,6 @@ import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -60,16 +59,15 @@ from pathlib import Path
 warnings.filterwarnings("ignore")
 
 import numpy as np  # noqa: E402
-import OpenEXR  # noqa: E402
 
 import colour  # noqa: E402
 from colour_hdri import absolute_luminance_calibration_Lagarde2016  # noqa: E402
 
 import mitsuba as mi  # noqa: E402
+from luxcheck_common import REPO, default_luxcheck, read_exr, run_luxcheck, write_exr  # noqa: E402
 
 mi.set_variant("scalar_rgb")
 
-REPO = Path(__file__).resolve().parent.parent
 HDRI = REPO / "datasets/default/polyhaven-royal-esplanade/scene.exr"
 LUX = 20000.0
 # Engine constants (Lagarde & de Rousiers 2014 section 4.3): q = 0.65, saturation factor 78/(100 q) = 1.2.
@@ -211,21 +209,6 @@ def row_mapping_test():
     return float((img[..., 0] - theta).mean()), float(((90.0 - theta) / h).mean())
 
 
-def read_exr(path):
-    with OpenEXR.File(str(path)) as f:
-        ch = f.channels()
-        if "RGB" in ch:
-            return ch["RGB"].pixels[..., :3].astype(np.float64)
-        return np.stack([ch[c].pixels for c in "RGB"], axis=-1).astype(np.float64)
-
-
-def write_exr(path, rgb):
-    rgb = rgb.astype(np.float32)
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    with OpenEXR.File(header, {"R": rgb[..., 0].copy(), "G": rgb[..., 1].copy(), "B": rgb[..., 2].copy()}) as f:
-        f.write(str(path))
-
-
 def expected_ratio(render_sat, k):
     """Clipped-luminance ratio pred/render when pred = k * render per channel, both clipped at 1
     per channel, over luxcheck's valid pixels (the 1-pixel border is left out)."""
@@ -256,17 +239,16 @@ def write_capture(folder, cid, scene_rgb, frames, settings=False):
     (folder / "capture.toml").write_text(text)
 
 
-def run_luxcheck(luxcheck, manifest, out):
-    proc = subprocess.run([luxcheck, "--quiet", "run", str(manifest), "-o", str(out), "--no-plots", "--method", "exact,lagarde2016"],
-                          capture_output=True, text=True)
-    if proc.returncode not in (0, 1):
-        raise RuntimeError(f"luxcheck run exited {proc.returncode}: {proc.stderr.strip()}")
+def run_rows(luxcheck, manifest, out):
+    """``luxcheck run`` of ``manifest`` into ``out`` (exit 1, a failed tier, is a result); the
+    rows of its summary.json."""
+    run_luxcheck(luxcheck, ["--quiet", "run", manifest, "-o", out, "--no-plots", "--method", "exact,lagarde2016"], ok=(0, 1))
     return json.loads((out / "summary.json").read_text())["rows"]
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--luxcheck", default=os.environ.get("LUXCHECK_BIN", str(REPO / "target/release/luxcheck")))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--dataset-out", type=Path, help="also write a two-frame render capture here (the default dataset's)")
     ap.add_argument("--keep", type=Path, help="keep the work folder here")
@@ -309,8 +291,8 @@ def main():
         t_render = time.time() - t_render
         write_capture(work / "engine", "mitsuba-engine", scene, frames)
         write_capture(work / "missing", "mitsuba-missing-1.2", scene, missing)
-        rows = run_luxcheck(args.luxcheck, work / "engine" / "capture.toml", work / "out-engine")
-        rows += run_luxcheck(args.luxcheck, work / "missing" / "capture.toml", work / "out-missing")
+        rows = run_rows(args.luxcheck, work / "engine" / "capture.toml", work / "out-engine")
+        rows += run_rows(args.luxcheck, work / "missing" / "capture.toml", work / "out-missing")
 
         print(f"\nMitsuba {mi.__version__} scalar_rgb, {len(frames)} views x 2 exposures, {SIZE[0]}x{SIZE[1]} px, {args.spp} spp, "
               f"EV100 {EV100}; k = q(F/i)^2/0.65 = {Q_LENS / ENGINE_Q:.6f}")

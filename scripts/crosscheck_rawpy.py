@@ -61,9 +61,6 @@ Exit status: 0 when every row is within tolerance, 1 otherwise.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -72,14 +69,15 @@ from pathlib import Path
 import numpy as np
 
 try:
-    import OpenEXR
+    import OpenEXR  # noqa: F401  (luxcheck_common.read_exr needs it)
     import rawpy
     from scipy.ndimage import convolve
 except ImportError as exc:  # pragma: no cover - environment problem
     print(f"SKIP crosscheck_rawpy: missing Python package ({exc}); install scripts/requirements.txt")
     sys.exit(0)
 
-REPO = Path(__file__).resolve().parent.parent
+from luxcheck_common import default_luxcheck, luxcheck_json, read_exr, shared_dir  # noqa: E402
+
 CFA_SITES = {"RGGB": [0, 1, 1, 2], "BGGR": [2, 1, 1, 0], "GRBG": [1, 0, 2, 1], "GBRG": [1, 2, 0, 1]}
 
 # (name, width, height, cfa, black (1 or 4 values), white, neutral, active area t,l,b,r)
@@ -113,28 +111,13 @@ POSTPROCESS = dict(
 )
 
 
-def shared_data() -> Path | None:
-    base = Path(os.environ["LUXCHECK_SHARED"]) if "LUXCHECK_SHARED" in os.environ else REPO.parent / "shared"
-    data = base / "data"
-    return data if data.is_dir() else None
-
-
 def run(cmd: list[str]) -> dict:
-    out = subprocess.run(cmd, capture_output=True, text=True)
-    if out.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({out.returncode}): {out.stderr.strip()}")
-    return json.loads(out.stdout) if out.stdout.strip().startswith("{") else {}
+    """``cmd`` = [luxcheck, arguments…] with ``--json``: its JSON object (raises when it fails)."""
+    return luxcheck_json(cmd[0], cmd[1:])
 
 
-def read_exr(path: Path) -> tuple[np.ndarray, dict]:
-    with OpenEXR.File(str(path)) as f:
-        header = dict(f.header())
-        channels = f.channels()
-        if "RGB" in channels:
-            rgb = np.asarray(channels["RGB"].pixels, dtype=np.float32)
-        else:
-            rgb = np.stack([np.asarray(channels[c].pixels, dtype=np.float32) for c in "RGB"], axis=-1)
-    return rgb, header
+def read_exr_header(path: Path) -> tuple[np.ndarray, dict]:
+    return read_exr(path, dtype=np.float32, with_header=True)
 
 
 def site_of(h: int, w: int) -> np.ndarray:
@@ -198,8 +181,8 @@ def check_developed(luxcheck: str, path: Path, tmp: Path, raw: np.ndarray, black
     sp_exr, bl_exr = tmp / f"{path.stem}-sp.exr", tmp / f"{path.stem}-bl.exr"
     run([luxcheck, "--json", "develop", str(path), "-o", str(sp_exr), "--demosaic", "superpixel"])
     run([luxcheck, "--json", "develop", str(path), "-o", str(bl_exr), "--demosaic", "bilinear"])
-    sp, header = read_exr(sp_exr)
-    bl, _ = read_exr(bl_exr)
+    sp, header = read_exr_header(sp_exr)
+    bl, _ = read_exr_header(bl_exr)
     # luxcheck's camera → output matrix (white balance included), as recorded in the EXR.
     matrix = np.array([float(v) for v in header["camera_to_output_matrix"].split()]).reshape(3, 3)
     identity = np.array_equal(matrix, np.eye(3))
@@ -243,7 +226,7 @@ def check_linear_raw(luxcheck: str, path: Path, tmp: Path) -> tuple:
     """LinearRaw DNG: luxcheck develop vs rawpy raw_image and postprocess (module notes, 7)."""
     out = tmp / f"{path.stem}-linear.exr"
     run([luxcheck, "--json", "develop", str(path), "-o", str(out)])
-    ours, header = read_exr(out)
+    ours, header = read_exr_header(out)
     matrix = np.array([float(v) for v in header["camera_to_output_matrix"].split()]).reshape(3, 3)
     camera = np.einsum("ij,hwj->hwi", np.linalg.inv(matrix), ours.astype(np.float64))
     black = np.array([float(v) for v in header["black_level"].split()][:3])
@@ -298,7 +281,7 @@ def check_written_linear_raw(luxcheck: str, tmp: Path, rng) -> tuple:
     row = check_linear_raw(luxcheck, path, tmp)
     # Tolerance: raw samples and levels exact, luxcheck's development of them exact (0 samples
     # off by more than half a code). rawpy's postprocess of this file is NOT compared: it is
-    # 0.4–0.5 % brighter on average (seen, not explained yet; see docs/notes/raw.md).
+    # 0.4–0.5 % brighter on average (seen, not explained yet; see docs/validation/raw.md).
     ok = raw_exact and levels_ok and row[5].startswith("0.00%")
     print(f"written LinearRaw: rawpy reads the samples {'exactly' if raw_exact else 'DIFFERENTLY'}, "
           f"levels {levels} ({'ok' if levels_ok else 'DIFF'}); postprocess not compared")
@@ -307,7 +290,7 @@ def check_written_linear_raw(luxcheck: str, tmp: Path, rng) -> tuple:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--luxcheck", default=str(REPO / "target" / "release" / "luxcheck"))
+    parser.add_argument("--luxcheck", default=default_luxcheck())
     parser.add_argument("--keep", type=Path, help="keep the generated files in this folder")
     args = parser.parse_args()
     if not Path(args.luxcheck).exists():
@@ -375,7 +358,7 @@ def main() -> int:
             rows.append((name, size, cfa, "/".join(map(str, black)), white, raw_mismatch,
                          "ok" if levels_ok and wb_ok else "DIFF", res["superpixel_ulp"], res["bilinear_ulp"],
                          res["postprocess_codes"], res["pp_channels"], "ok" if ok else "FAIL"))
-        data = shared_data()
+        data = shared_dir("data")
         if data is None:
             print("SKIP real raw: ../shared/data not found (set LUXCHECK_SHARED)")
         else:

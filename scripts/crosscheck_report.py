@@ -35,6 +35,8 @@ import junitparser
 import xmlschema
 from markdown_it import MarkdownIt
 
+from luxcheck_common import default_luxcheck, run_luxcheck
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 SCHEMA_CACHE = os.path.join(ROOT, "target", "junit-schema")
@@ -230,7 +232,7 @@ def check_markdown(c, path, summary):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--luxcheck", default=os.path.join(ROOT, "target", "release", "luxcheck"))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     args = ap.parse_args()
     c = Checks()
     with tempfile.TemporaryDirectory(prefix="luxcheck-report-") as tmp:
@@ -240,8 +242,8 @@ def main():
             f.write(BROKEN_MANIFEST)
         out = os.path.join(tmp, "run")
         junit_copy = os.path.join(tmp, "ci", "luxcheck-junit.xml")
-        proc = subprocess.run([args.luxcheck, "run", os.path.join(ROOT, "datasets"), broken, "-o", out, "--junit", junit_copy,
-                               "--quiet"], cwd=ROOT, capture_output=True, text=True)
+        proc = run_luxcheck(args.luxcheck, ["run", os.path.join(ROOT, "datasets"), broken, "-o", out, "--junit", junit_copy,
+                                            "--quiet"], ok=None, cwd=ROOT)
         # 2: a capture could not be checked (the broken one); the dataset's failures would give 1.
         c.check("luxcheck run exits 2 (one capture could not be checked)", proc.returncode == 2,
                 f"exit {proc.returncode}: {proc.stderr[-300:]}")

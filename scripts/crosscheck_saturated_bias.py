@@ -53,7 +53,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import tempfile
 import time
@@ -62,7 +61,8 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+from luxcheck_common import REPO as ROOT
+from luxcheck_common import run_luxcheck
 CAPTURE = ROOT / "datasets" / "default" / "bias-1.14-saturated"
 TRUTH_FILE = "truth_independent.json"
 
@@ -163,7 +163,7 @@ def compare_with_luxcheck(luxcheck: str, capture: Path, truth: dict) -> list[str
     problems = []
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()
-        proc = subprocess.run([luxcheck, "run", str(capture), "--quiet", "--no-plots", "--method", "exact", "-o", out], capture_output=True, text=True)
+        proc = run_luxcheck(luxcheck, ["run", capture, "--quiet", "--no-plots", "--method", "exact", "-o", out], ok=None)
         print(f"luxcheck run: exit {proc.returncode} in {time.perf_counter() - t0:.1f} s")
         if proc.returncode != 1:
             problems.append(f"luxcheck run exit code {proc.returncode}, expected 1 (the capture fails --require-tier B)\n{proc.stderr}")

@@ -10,15 +10,16 @@ the mean of every 16×16-pixel tile of the 384×256 result per channel, and the 
     /work/venv/bin/python scripts/make_kdc_reference.py
 """
 import json
-import os
-from pathlib import Path
 
 import numpy as np
 import rawpy
 
-REPO = Path(__file__).resolve().parent.parent
-SHARED = Path(os.environ.get("LUXCHECK_SHARED", REPO.parent / "shared"))
-SRC = SHARED / "data" / "raw" / "rawpy" / "RAW_KODAK_DC50.KDC"
+from luxcheck_common import REPO, shared_dir
+
+RAWPY = shared_dir("data/raw/rawpy")
+if RAWPY is None:
+    raise SystemExit("make_kdc_reference.py: ../shared/data/raw/rawpy not found (set LUXCHECK_SHARED)")
+SRC = RAWPY / "RAW_KODAK_DC50.KDC"
 TILE = 16
 
 with rawpy.imread(str(SRC)) as raw:

@@ -19,23 +19,19 @@ import struct
 import sys
 from pathlib import Path
 
+from luxcheck_common import TIFF_TYPE_SIZES, ifd_entries, next_ifd, tiff_byte_order
+
 
 def patch_black_level(dng: Path, codes: int) -> tuple[int, int]:
     data = bytearray(dng.read_bytes())
-    e = "<" if data[:2] == b"II" else ">"
-    sizes = {1: 1, 3: 2, 4: 4, 5: 8}
+    e = tiff_byte_order(data) or ">"
     offset = struct.unpack_from(e + "I", data, 4)[0]
     seen = []
     while offset:
-        (n,) = struct.unpack_from(e + "H", data, offset)
-        for i in range(n):
-            base = offset + 2 + 12 * i
-            tag, typ, count = struct.unpack_from(e + "HHI", data, base)
+        for tag, typ, count, at, _ in ifd_entries(data, offset, e):
             if tag == 330:  # SubIFDs
-                seen += [struct.unpack_from(e + "I", data, base + 8)[0]] if count == 1 else []
+                seen += [struct.unpack_from(e + "I", data, at)[0]] if count == 1 else []
             if tag == 50714:
-                size = sizes[typ] * count
-                at = base + 8 if size <= 4 else struct.unpack_from(e + "I", data, base + 8)[0]
                 fmt = {3: "H", 4: "I"}.get(typ)
                 if fmt is None:  # RATIONAL
                     old = struct.unpack_from(e + "II", data, at)
@@ -46,10 +42,10 @@ def patch_black_level(dng: Path, codes: int) -> tuple[int, int]:
                     return old[0] // old[1], new[0] // new[1]
                 old = struct.unpack_from(e + fmt, data, at)[0]
                 for k in range(count):
-                    struct.pack_into(e + fmt, data, at + sizes[typ] * k, old + codes)
+                    struct.pack_into(e + fmt, data, at + TIFF_TYPE_SIZES[typ] * k, old + codes)
                 dng.write_bytes(data)
                 return old, old + codes
-        offset = struct.unpack_from(e + "I", data, offset + 2 + 12 * n)[0]
+        offset = next_ifd(data, offset, e)
         if not offset and seen:
             offset = seen.pop()
     sys.exit(f"{dng}: no BlackLevel tag")

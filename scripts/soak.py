@@ -22,6 +22,8 @@ import sys
 import tempfile
 import time
 
+from luxcheck_common import default_luxcheck, run_luxcheck
+
 
 def sample(pid, journal):
     try:
@@ -43,7 +45,7 @@ def sample(pid, journal):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--luxcheck", default="target/release/luxcheck")
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     ap.add_argument("--captures", type=int, default=1000)
     ap.add_argument("--interval", type=float, default=0.1)
     ap.add_argument("--height", type=int, default=64, help="HDRI height of the synthetic capture, px")
@@ -58,8 +60,8 @@ def main():
     shutil.rmtree(inputs, ignore_errors=True)
     shutil.rmtree(run, ignore_errors=True)
     first = os.path.join(inputs, "s0000")
-    subprocess.run([bin_, "synth", "-q", "-o", first, "--scene", "gradient", "--height", str(a.height),
-                    "--frame-size", a.frame_size, "--view", "0,30,0", "--id", "s0000"], check=True, stdout=subprocess.DEVNULL)
+    run_luxcheck(bin_, ["synth", "-q", "-o", first, "--scene", "gradient", "--height", a.height,
+                        "--frame-size", a.frame_size, "--view", "0,30,0", "--id", "s0000"])
     manifest = open(os.path.join(first, "capture.toml")).read()
     for i in range(1, a.captures):
         d = os.path.join(inputs, f"s{i:04d}")

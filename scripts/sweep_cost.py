@@ -30,7 +30,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+from luxcheck_common import REPO, default_luxcheck, run_luxcheck
 
 # (name, HDRI height, frame W, frame H, which sweeps the point belongs to)
 POINTS = [
@@ -74,8 +74,8 @@ def timed(cmd):
 def synth(lux, data, name, h, fw, fh):
     folder = data / name
     if not (folder / "capture.toml").is_file():
-        subprocess.run([lux, "synth", "--scene", "cie-clear", "--height", str(h), "--view", "0,10,0",
-                        "--frame-size", f"{fw},{fh}", "-o", str(folder), "--quiet"], check=True)
+        run_luxcheck(lux, ["synth", "--scene", "cie-clear", "--height", h, "--view", "0,10,0",
+                           "--frame-size", f"{fw},{fh}", "-o", folder, "--quiet"])
     return folder
 
 
@@ -225,7 +225,7 @@ FIELDS = ["name", "sweeps", "hdri_width", "hdri_height", "frame_w", "frame_h", "
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--luxcheck", default=str(REPO / "target/release/luxcheck"))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     ap.add_argument("--data", type=Path, default=Path("/work/perf-data/sweep"))
     ap.add_argument("--out", type=Path, default=REPO / "docs/sweeps")
     ap.add_argument("--no-explain", action="store_true")
