@@ -688,7 +688,7 @@ def write_truth(manifest: Path, caps: list[dict], ours: dict) -> Path:
     return path
 
 
-def run_luxcheck(luxcheck: str, inputs: list[Path], out: Path, methods: list[str]) -> subprocess.CompletedProcess:
+def harness_run(luxcheck: str, inputs: list[Path], out: Path, methods: list[str]) -> subprocess.CompletedProcess:
     """``luxcheck run`` of ``inputs`` into ``out`` as this script compares it: no plots, no
     explanation stage (neither changes a compared column), the given methods."""
     return common.run_luxcheck(luxcheck, ["run", *inputs, "-o", out, "--no-plots", "--no-explain", "--quiet",
@@ -722,7 +722,7 @@ def selftest(luxcheck: str, dataset: Path, ours: dict, methods: list[str]) -> li
             dest = Path(tmp) / what
             pd.perturb(dataset, dest, what, **kw)
             out = Path(tmp) / f"out-{what}"
-            run_luxcheck(luxcheck, [dest], out, methods)
+            harness_run(luxcheck, [dest], out, methods)
             rows = read_rows(out)
             if rows is None:
                 problems.append(f"perturbation {what}: luxcheck wrote no results.csv")
@@ -758,7 +758,7 @@ def ev100_variant(luxcheck: str, dataset: Path, methods: list[str]) -> list[str]
         text = text.replace(settings, "ev100 = 13.0\n", 1).replace(settings, "ev100 = 14.0\nexposure_compensation = 1.0\n", 1)
         manifest.write_text(text)
         out = Path(tmp) / "out"
-        run_luxcheck(luxcheck, [dest], out, methods)
+        harness_run(luxcheck, [dest], out, methods)
         rows = read_rows(out)
         if rows is None:
             return ["ev100 variant: luxcheck wrote no results.csv"]
@@ -787,7 +787,7 @@ def main() -> int:
     if args.results is None:
         tmp = tempfile.mkdtemp(prefix="crosscheck_harness_")
         t0 = time.perf_counter()
-        proc = run_luxcheck(args.luxcheck, inputs, Path(tmp), methods)
+        proc = harness_run(args.luxcheck, inputs, Path(tmp), methods)
         lux_seconds = time.perf_counter() - t0
         if proc.returncode not in (0, 1):
             print(f"luxcheck run exited {proc.returncode}: {proc.stderr.strip()}", file=sys.stderr)

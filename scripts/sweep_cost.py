@@ -45,16 +45,15 @@ POINTS = [
 
 FLOOR_CHILD = r"""
 import sys, time, json
+sys.path.insert(0, sys.argv[1])
 import numpy as np, OpenEXR, rawpy
-dngs, exr = sys.argv[1:-1], sys.argv[-1]
+from luxcheck_common import read_exr
+dngs, exr = sys.argv[2:-1], sys.argv[-1]
 t0 = time.perf_counter(); c0 = time.process_time()
 for d in dngs:
     with rawpy.imread(d) as raw:
         _ = raw.raw_image.copy()
-with OpenEXR.File(exr) as f:
-    ch = f.channels()
-    rgb = np.asarray(ch["RGB"].pixels, dtype=np.float32) if "RGB" in ch else \
-        np.stack([np.asarray(ch[c].pixels, dtype=np.float32) for c in "RGB"], axis=-1)
+rgb = read_exr(exr, dtype=np.float32)
 assert rgb.size > 0
 print(json.dumps({"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}))
 """
@@ -83,7 +82,7 @@ def measure(lux, folder, no_explain, out):
     dngs = sorted(str(p) for p in (folder / "frames").glob("*.dng"))
     hdri = str(folder / "scene.exr")
     load_floor = os.getloadavg()[0]
-    _, _, floor_rss, stdout = timed([sys.executable, "-c", FLOOR_CHILD, *dngs, hdri])
+    _, _, floor_rss, stdout = timed([sys.executable, "-c", FLOOR_CHILD, str(REPO / "scripts"), *dngs, hdri])
     floor = json.loads(stdout.strip().splitlines()[-1])
     load_run = os.getloadavg()[0]
     cmd = [lux, "run", str(folder / "capture.toml"), "-o", str(out), "--quiet"]
