@@ -30,7 +30,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+from luxcheck_common import REPO, default_luxcheck, run_luxcheck
 
 # (name, HDRI height, frame W, frame H, which sweeps the point belongs to)
 POINTS = [
@@ -45,16 +45,15 @@ POINTS = [
 
 FLOOR_CHILD = r"""
 import sys, time, json
+sys.path.insert(0, sys.argv[1])
 import numpy as np, OpenEXR, rawpy
-dngs, exr = sys.argv[1:-1], sys.argv[-1]
+from luxcheck_common import read_exr
+dngs, exr = sys.argv[2:-1], sys.argv[-1]
 t0 = time.perf_counter(); c0 = time.process_time()
 for d in dngs:
     with rawpy.imread(d) as raw:
         _ = raw.raw_image.copy()
-with OpenEXR.File(exr) as f:
-    ch = f.channels()
-    rgb = np.asarray(ch["RGB"].pixels, dtype=np.float32) if "RGB" in ch else \
-        np.stack([np.asarray(ch[c].pixels, dtype=np.float32) for c in "RGB"], axis=-1)
+rgb = read_exr(exr, dtype=np.float32)
 assert rgb.size > 0
 print(json.dumps({"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}))
 """
@@ -74,8 +73,8 @@ def timed(cmd):
 def synth(lux, data, name, h, fw, fh):
     folder = data / name
     if not (folder / "capture.toml").is_file():
-        subprocess.run([lux, "synth", "--scene", "cie-clear", "--height", str(h), "--view", "0,10,0",
-                        "--frame-size", f"{fw},{fh}", "-o", str(folder), "--quiet"], check=True)
+        run_luxcheck(lux, ["synth", "--scene", "cie-clear", "--height", h, "--view", "0,10,0",
+                           "--frame-size", f"{fw},{fh}", "-o", folder, "--quiet"])
     return folder
 
 
@@ -83,7 +82,7 @@ def measure(lux, folder, no_explain, out):
     dngs = sorted(str(p) for p in (folder / "frames").glob("*.dng"))
     hdri = str(folder / "scene.exr")
     load_floor = os.getloadavg()[0]
-    _, _, floor_rss, stdout = timed([sys.executable, "-c", FLOOR_CHILD, *dngs, hdri])
+    _, _, floor_rss, stdout = timed([sys.executable, "-c", FLOOR_CHILD, str(REPO / "scripts"), *dngs, hdri])
     floor = json.loads(stdout.strip().splitlines()[-1])
     load_run = os.getloadavg()[0]
     cmd = [lux, "run", str(folder / "capture.toml"), "-o", str(out), "--quiet"]
@@ -225,7 +224,7 @@ FIELDS = ["name", "sweeps", "hdri_width", "hdri_height", "frame_w", "frame_h", "
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--luxcheck", default=str(REPO / "target/release/luxcheck"))
+    ap.add_argument("--luxcheck", default=default_luxcheck())
     ap.add_argument("--data", type=Path, default=Path("/work/perf-data/sweep"))
     ap.add_argument("--out", type=Path, default=REPO / "docs/sweeps")
     ap.add_argument("--no-explain", action="store_true")
