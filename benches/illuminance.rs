@@ -3,7 +3,7 @@
 //! of the same buffer (all rows, and the upper-half rows the integrators actually read),
 //! parallel over rows like the integrators.
 //!
-//! Run: `cargo bench --bench illuminance` (release). Ratios are in docs/notes/foundation.md.
+//! Run: `cargo bench --bench illuminance` (release). Ratios are in docs/validation/foundation.md.
 
 use criterion::{black_box, criterion_group, Criterion, Throughput};
 use luxcheck::photometry::hemisphere::upper_hemisphere_illuminance;

@@ -137,11 +137,11 @@ fn write_log_png(path: &Path, lum: &[f64]) {
 }
 
 /// hdrgen's absolute scale relative to colour-hdri's K = 12.5 average-luminance units: one
-/// constant, documented in docs/notes/merge.md (6.855, measured once with the compat merge and
+/// constant, documented in docs/validation/merge.md (6.855, measured once with the compat merge and
 /// frozen here; hdrgen derives it from the central exposure, which its output does not record).
 const HDRGEN_SCALE: f64 = 6.855;
 
-/// The 1 % goal is not reachable without hdrgen's constant (docs/notes/merge.md): this
+/// The 1 % goal is not reachable without hdrgen's constant (docs/validation/merge.md): this
 /// test asserts what holds. After the fixed constant, E_v is within 3 % of evalglare's 900.936 lx
 /// for compat (measured −2.48 %) and 6 % for robust (−4.7 %: it rejects highlight frames whose
 /// tone curve disagrees with the `.rsp`); the median per-pixel ratio is that one constant to 2 %.
@@ -154,7 +154,7 @@ fn radiantlab_vertical_illuminance_after_the_documented_hdrgen_scale_within_3_pe
     let theirs = expected_luminance(&data);
     let e_theirs: f64 = weights.iter().zip(&theirs).map(|(w, l)| w * l).sum();
     // Our integrator on their own map reproduces evalglare to 0.01 % once RGBE is decoded the
-    // Radiance way (+0.5 code step); see docs/notes/merge.md.
+    // Radiance way (+0.5 code step); see docs/validation/merge.md.
     eprintln!("their map, our integral: {e_theirs:.3} lx (evalglare header {:.3} lx)", f.expected_lx);
     assert!((e_theirs / f.expected_lx - 1.0).abs() < 1e-4, "{e_theirs}");
 
@@ -228,7 +228,7 @@ fn radiantlab_vertical_illuminance_after_the_documented_hdrgen_scale_within_3_pe
             logs.len(),
             out_dir.display()
         );
-        // What this test holds (numbers and their explanation in docs/notes/merge.md):
+        // What this test holds (numbers and their explanation in docs/validation/merge.md):
         // - the absolute scale differs by one global factor (hdrgen's EXIF-based scale vs
         //   colour-hdri's K = 12.5 units; measured 6.85×), so only a constant is free;
         // - per-pixel agreement after that constant: MAD of log2 ratio 0.12 (compat) / 0.13

@@ -28,7 +28,7 @@ pub use render_frame::{load_render, RenderInfo};
 pub use sink::{FrameImages, FrameSink, NoImages};
 pub use stages::RENDER_SUPERSAMPLING;
 
-/// Thresholds of the image-based QA flags (documented in the README).
+/// Thresholds of the image-based QA flags (documented in docs/reference/flags.md).
 pub mod thresholds {
     /// `sun_unresolved`: this many brightest pixels …
     pub const SUN_PIXELS: usize = 64;
