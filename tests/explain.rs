@@ -45,7 +45,7 @@ fn flags(row: &Value) -> Vec<String> {
 /// SE: 1 % for the scale (a 2-SE band of ±2 % is already a fifth of tier B's width), 0.02 for
 /// the cos⁴ exponent (±4 % of the falloff), and a tenth of the injected effect for flare
 /// (0.0154) and the radial flat-field (0.15). Measured SEs on the default dataset are 2–30×
-/// below these (README table: 0.0001–0.0035, 0.005, 0.0007, 0.0006).
+/// below these (docs/validation/default-dataset.md: 0.0001–0.0035, 0.005, 0.0007, 0.0006).
 fn max_se(parameter: &str, truth: f64) -> f64 {
     match parameter {
         "pred_over_raw" => 0.01,

@@ -148,7 +148,7 @@ fn crosscheck_truth(capture: &str) -> Value {
 ///   read noise, DN quantisation and the simulated camera sampling each CFA site at its own
 ///   position (the model uses superpixel centres) move the measured ratio by ≤ 0.08 % here.
 ///   This is the check that vignetting-cos4 (1.5039) is right and truth.json's 1.5170 is not
-///   the number to compare with: truth.json sums every pixel, the harness (README step 2)
+///   the number to compare with: truth.json sums every pixel, the harness (docs/reference/method.md §2)
 ///   leaves out the frame's outer border, where cos⁴θ is smallest; over the same pixels the
 ///   analytic cos⁴ model gives 1.50397 (frame 0) and 1.50191 (frame 1).
 #[test]
