@@ -47,10 +47,8 @@ pub(super) struct FrameInputs {
     pub geometry: Option<(Array2<f64>, Array2<f64>)>,
 }
 
-/// Stage 2: the predicted frame of one calibration.
+/// Stage 2: the predicted frame of one calibration scale.
 pub(super) struct Prediction {
-    /// Calibration scale (lux / E_v).
-    pub scale: f64,
     /// Luminance, saturation units, clipped per channel at 1.0.
     pub luminance: Array2<f64>,
     pub saturated: Array2<bool>,
@@ -169,7 +167,7 @@ fn frame_inputs(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameS
 /// Stage 2 ([`Prediction`]): the view exposed with the frame's settings at calibration `scale`.
 fn predict(inputs: &FrameInputs, scale: f64, weights: [f64; 3], channels: bool) -> Prediction {
     let (luminance, saturated, rgb) = expose_view(&inputs.view, inputs.gain * scale, inputs.offset, weights, channels);
-    Prediction { scale, luminance, saturated, rgb }
+    Prediction { luminance, saturated, rgb }
 }
 
 /// Stage 3 ([`FrameComparison`]): clipped ratio, log2 statistics, bootstrap CI and the ratio map.

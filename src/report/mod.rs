@@ -25,29 +25,9 @@ use crate::results::{ResultRow, RunSummary, REPORT_FILE, RESULTS_FILE, SUMMARY_F
 #[allow(unused_imports)]
 use crate::results::{Counts, Incomplete, VERDICT_ERROR, VERDICT_FAIL, VERDICT_INCONCLUSIVE, VERDICT_PASS};
 
-/// Errors writing reports; each names the file.
-#[derive(Debug, thiserror::Error)]
-pub enum ReportError {
-    #[error("{path}: {source}")]
-    Io {
-        path: std::path::PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{path}: {message}")]
-    Format { path: std::path::PathBuf, message: String },
-    #[error(transparent)]
-    Results(#[from] crate::results::ResultsError),
-}
-
-impl ReportError {
-    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
-        Self::Io { path: path.to_path_buf(), source }
-    }
-    pub(crate) fn format(path: &std::path::Path, message: impl ToString) -> Self {
-        Self::Format { path: path.to_path_buf(), message: message.to_string() }
-    }
-}
+/// Errors writing reports; each names the file (the same error type as reading and writing
+/// `summary.json`).
+pub use crate::results::FileError as ReportError;
 
 /// Where the run outputs go besides the run folder.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]

@@ -164,9 +164,10 @@ pub const VERDICT_ERROR: &str = "error";
 /// Verdict of a row with no pixel unsaturated in both frames (tier `inconclusive`): never a pass.
 pub const VERDICT_INCONCLUSIVE: &str = "inconclusive";
 
-/// Errors reading or writing `summary.json`; each names the file.
+/// Errors reading or writing a run folder's files (`summary.json`, the report); each names the
+/// file.
 #[derive(Debug, thiserror::Error)]
-pub enum ResultsError {
+pub enum FileError {
     #[error("{path}: {source}")]
     Io {
         path: std::path::PathBuf,
@@ -177,11 +178,13 @@ pub enum ResultsError {
     Format { path: std::path::PathBuf, message: String },
 }
 
-impl ResultsError {
-    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+impl FileError {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
         Self::Io { path: path.to_path_buf(), source }
     }
-    pub(crate) fn format(path: &Path, message: impl ToString) -> Self {
+    /// `path` is not what it should be.
+    pub fn format(path: &Path, message: impl ToString) -> Self {
         Self::Format { path: path.to_path_buf(), message: message.to_string() }
     }
 }
@@ -269,18 +272,18 @@ impl Counts {
 
 impl RunSummary {
     /// Writes the summary as pretty JSON, atomically. Non-finite numbers become `null`.
-    pub fn write(&self, path: &Path) -> Result<(), ResultsError> {
-        let mut value = serde_json::to_value(self).map_err(|e| ResultsError::format(path, e))?;
+    pub fn write(&self, path: &Path) -> Result<(), FileError> {
+        let mut value = serde_json::to_value(self).map_err(|e| FileError::format(path, e))?;
         scrub_non_finite(&mut value);
-        let text = serde_json::to_string_pretty(&value).map_err(|e| ResultsError::format(path, e))?;
-        atomic_write_bytes(path, text.as_bytes()).map_err(|e| ResultsError::io(path, e))
+        let text = serde_json::to_string_pretty(&value).map_err(|e| FileError::format(path, e))?;
+        atomic_write_bytes(path, text.as_bytes()).map_err(|e| FileError::io(path, e))
     }
 
     /// Reads a `summary.json` (or the one inside a run folder).
-    pub fn read(path: &Path) -> Result<Self, ResultsError> {
+    pub fn read(path: &Path) -> Result<Self, FileError> {
         let file = if path.is_dir() { path.join(SUMMARY_FILE) } else { path.to_path_buf() };
-        let text = std::fs::read_to_string(&file).map_err(|e| ResultsError::io(&file, e))?;
-        serde_json::from_str(&text).map_err(|e| ResultsError::format(&file, format!("not a luxcheck summary.json: {e}")))
+        let text = std::fs::read_to_string(&file).map_err(|e| FileError::io(&file, e))?;
+        serde_json::from_str(&text).map_err(|e| FileError::format(&file, format!("not a luxcheck summary.json: {e}")))
     }
 }
 
