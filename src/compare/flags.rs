@@ -1,11 +1,36 @@
 //! QA flags: why a prediction and a raw frame may disagree, each with its evidence.
 //!
 //! Detectors are pure functions of arrays and numbers; the harness gathers their inputs.
+//! [`FlagKind::ALL`] lists every kind (for glossaries and reports), and [`thresholds`] holds the
+//! detectors' thresholds. The two flags of the verdict rule (`saturation_masks_error`,
+//! `scale_disagrees`) are raised by [`super::unclipped::assess`], which uses this module; this
+//! module uses nothing of `unclipped`, so the dependency is one-way.
 
 use ndarray::{ArrayView2, Axis};
 use serde::{Deserialize, Serialize};
 
-use super::Tier;
+/// Thresholds of the image-based QA flags (documented in the README), passed by the harness to
+/// the detectors below.
+pub mod thresholds {
+    /// `sun_unresolved`: this many brightest pixels …
+    pub const SUN_PIXELS: usize = 64;
+    /// … carrying more than this share of E_v.
+    pub const SUN_SHARE: f64 = 0.2;
+    /// `clipped_hdri`: at least this many pixels at a channel's maximum …
+    pub const PLATEAU_PIXELS: usize = 4;
+    /// … which is more than this many times the median luminance.
+    pub const PLATEAU_CONTRAST: f64 = 8.0;
+    /// `nd_flat_field`: centre-to-corner change of pred/raw over this …
+    pub const RADIAL_CHANGE: f64 = 0.03;
+    /// … with the slope this many standard errors from 0.
+    pub const RADIAL_T: f64 = 8.0;
+    /// `misaligned`: search shifts up to this many (downsampled) pixels …
+    pub const SHIFT_MAX: i64 = 3;
+    /// … and flag when the best shift lowers the residual variance by this share.
+    pub const SHIFT_GAIN: f64 = 0.25;
+    /// Downsampled width of the alignment search.
+    pub const SHIFT_WIDTH: usize = 160;
+}
 
 /// The kinds of QA flag.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -37,9 +62,31 @@ pub enum FlagKind {
     /// Saturation hides an error: the scale over unsaturated pixels is in a worse tier than
     /// the clipped ratio, or there are no unsaturated pixels to tell.
     SaturationMasksError,
+    /// The scale over the comparable pixels is in a worse tier than the clipped ratio (or
+    /// cannot be measured) and saturation is not the reason: the ratio map is not one scale,
+    /// or too few pixels are bright enough to compare.
+    ScaleDisagrees,
 }
 
 impl FlagKind {
+    /// Every kind, in declaration order (the order rows sort their flags in). A unit test
+    /// (`all_lists_every_variant_once`) fails when a variant is added without being listed.
+    pub const ALL: [FlagKind; 13] = [
+        Self::SunUnresolved,
+        Self::ClippedHdri,
+        Self::NdFlatField,
+        Self::MeterPrecision,
+        Self::LensDefaultsUsed,
+        Self::ExifMissing,
+        Self::WhiteLevelGuessed,
+        Self::WhiteLevelSuspect,
+        Self::Misaligned,
+        Self::WithinUncertainty,
+        Self::RenderClipped,
+        Self::SaturationMasksError,
+        Self::ScaleDisagrees,
+    ];
+
     /// Name as written in outputs.
     pub fn name(self) -> &'static str {
         match self {
@@ -55,6 +102,7 @@ impl FlagKind {
             Self::WithinUncertainty => "within_uncertainty",
             Self::RenderClipped => "render_clipped",
             Self::SaturationMasksError => "saturation_masks_error",
+            Self::ScaleDisagrees => "scale_disagrees",
         }
     }
 
@@ -69,10 +117,11 @@ impl FlagKind {
             Self::ExifMissing => "An exposure setting was missing from the raw file's EXIF and came from the manifest instead.",
             Self::WhiteLevelGuessed => "The raw white level was not in the file and was guessed; saturation and normalisation depend on it.",
             Self::WhiteLevelSuspect => "Many raw samples of a CFA channel pile up at one level below the white level the file states, with nothing recorded above: the sensor clips there. With the file's level the clipped pixels are not masked as saturated and every value is scaled by the wrong range. `white_level = \"auto\"` in the frame's manifest entry (or `--white-level auto`) develops the frame with the detected level (1.0 and the saturation mask at it); `white_level = N` sets it.",
-            Self::WithinUncertainty => "The ratio lies inside the 95 % interval of the uncertainty budget: the stated uncertainties of the meter, the EXIF rounding of shutter and aperture, default lens factors, the white level, HDRI clipping and the measurement's own noise explain the disagreement without any fault.",
+            Self::WithinUncertainty => "The ratio lies inside the 95 % interval of the uncertainty budget: the stated uncertainties of the meter, the EXIF rounding of shutter and aperture, default lens factors, the white level, HDRI clipping and the measurement's own noise explain the overall ratio without any fault in the scale. It says nothing about the ratio map's structure: `misaligned`, `nd_flat_field` or a model term beyond the scale still name a fault there.",
             Self::RenderClipped => "The render (saturation units) had pixels above 1.0: a renderer does not clip, so they were clipped at 1.0 as the predicted sensor clips before the comparison.",
             Self::Misaligned => "The prediction matches the raw frame better after a shift: the view (yaw/pitch/roll, lens) in the manifest does not match where the camera pointed.",
-            Self::SaturationMasksError => "Much of the frame is saturated, and the clipped ratio counts every pixel saturated in both frames as agreement, so it reads closer to 1 than the truth. The scale measured over the pixels unsaturated in both frames is in a worse tier (or there are none), and the tier is that worse one. Shorten the exposure or put an ND filter in front of the lens so that the frame's bright parts stay below saturation.",
+            Self::SaturationMasksError => "Part of the frame is saturated, and the clipped ratio counts every pixel saturated in both frames as agreement, so it reads closer to 1 than the truth. Leaving the saturated pixels out moves the ratio into a worse tier, the scale measured over the pixels unsaturated in both frames is in that worse tier (or there are too few such pixels, most of the rest being saturated), and the tier is that worse one. Shorten the exposure or put an ND filter in front of the lens so that the frame's bright parts stay below saturation.",
+            Self::ScaleDisagrees => "The scale measured over the comparable pixels (unsaturated in both frames, above the noise floor) is in a worse tier than the clipped ratio of sums, or cannot be measured, and saturation is not the reason: the ratio of sums over those same pixels already differs from their robust scale, so the pixels do not agree on one scale (a misaligned view, a wrong lens or projection, or a falloff or flare term; see `misaligned` and the explanation's model), or too few pixels are above the noise floor. The tier is the worse one. A change of exposure to avoid saturation would not help.",
         }
     }
 }
@@ -87,7 +136,8 @@ pub struct Flag {
 }
 
 impl Flag {
-    fn new(kind: FlagKind, evidence: String) -> Self {
+    /// A flag of `kind` with its evidence.
+    pub fn new(kind: FlagKind, evidence: String) -> Self {
         Self { kind, evidence }
     }
 }
@@ -169,6 +219,18 @@ pub fn clipped_hdri(rgb: ndarray::ArrayView3<'_, f32>, luminance: ArrayView2<'_,
 /// Least-squares fit `log2 ratio = a + b ρ²` over the finite pixels of a log2-ratio map, ρ the
 /// distance from the frame centre over the half-diagonal. Returns (a, b, standard error of b).
 pub fn radial_trend(log2_ratio: ArrayView2<'_, f64>) -> Option<(f64, f64, f64)> {
+    radial_fit(log2_ratio).map(|f| (f.a, f.b, f.se_b))
+}
+
+/// [`radial_trend`] with the share of the map's variance the trend explains (R²).
+struct RadialFit {
+    a: f64,
+    b: f64,
+    se_b: f64,
+    r2: f64,
+}
+
+fn radial_fit(log2_ratio: ArrayView2<'_, f64>) -> Option<RadialFit> {
     let (h, w) = log2_ratio.dim();
     let (cy, cx) = ((h as f64 - 1.0) / 2.0, (w as f64 - 1.0) / 2.0);
     let half_diag2 = cx * cx + cy * cy;
@@ -192,38 +254,71 @@ pub fn radial_trend(log2_ratio: ArrayView2<'_, f64>) -> Option<(f64, f64, f64)> 
     let b = (n * sxy - sx * sy) / denom;
     let a = (sy - b * sx) / n;
     let rss: f64 = points.iter().map(|(x, y)| (y - a - b * x).powi(2)).sum();
+    let mean = sy / n;
+    let tss: f64 = points.iter().map(|(_, y)| (y - mean).powi(2)).sum();
     let sigma2 = rss / (n - 2.0);
     let se_b = (sigma2 * n / denom).sqrt();
-    Some((a, b, se_b))
+    let r2 = if tss > 0.0 { (1.0 - rss / tss).clamp(0.0, 1.0) } else { 1.0 };
+    Some(RadialFit { a, b, se_b, r2 })
 }
 
+/// Below this share of the ratio map's variance explained by the radial trend, `nd_flat_field`'s
+/// evidence says the map is mostly not radial: a flat-field error or lens falloff is a smooth
+/// radial field and explains most of the map (the default dataset's `nd-flat-field` and
+/// `vignetting-cos4` captures), a misaligned view leaves most of it unexplained.
+pub const RADIAL_R2_STRUCTURE: f64 = 0.5;
+
 /// `nd_flat_field`: the ratio changes by more than `min_change` (relative) from centre to
-/// corner and the slope is at least `min_t` standard errors from zero.
+/// corner and the slope is at least `min_t` standard errors from zero. The evidence gives the
+/// share of the ratio map's variance the trend explains; below [`RADIAL_R2_STRUCTURE`] it says
+/// that the rest of the map is not radial (misalignment or a wrong lens being likelier).
 pub fn nd_flat_field(log2_ratio: ArrayView2<'_, f64>, nd_stops: f64, min_change: f64, min_t: f64) -> Option<Flag> {
-    let (_, b, se) = radial_trend(log2_ratio)?;
+    let RadialFit { b, se_b: se, r2, .. } = radial_fit(log2_ratio)?;
     let change = 2f64.powf(b) - 1.0;
     let t = if se > 0.0 { b.abs() / se } else { f64::INFINITY };
     (change.abs() > min_change && t >= min_t).then(|| {
-        let cause = if nd_stops > 0.0 {
+        let cause = if r2 < RADIAL_R2_STRUCTURE {
+            "most of the ratio map is not radial: a misaligned view or a wrong lens is likelier than a flat-field or falloff error (see `misaligned`)".to_string()
+        } else if nd_stops > 0.0 {
             format!("the frame was taken through {nd_stops} stops of ND: flat-field error suspected")
         } else {
             "no ND filter recorded: lens falloff or a flat-field error".to_string()
         };
+        let t_text = if t.is_finite() { format!("{t:.0}") } else { "∞ (exact fit)".to_string() };
         Flag::new(
             FlagKind::NdFlatField,
-            format!("pred/raw changes by {:+.1} % from centre to corner (slope {b:.4} ± {se:.4} log2 per ρ², t = {t:.0}); {cause}", 100.0 * change),
+            format!(
+                "pred/raw changes by {:+.1} % from centre to corner (slope {b:.4} ± {se:.4} log2 per ρ², t = {t_text}; the trend explains {:.0} % of the ratio map's variance); {cause}",
+                100.0 * change,
+                100.0 * r2
+            ),
         )
     })
 }
 
 /// `meter_precision`: |ratio − 1| is within the meter class bound.
+///
+/// This looks at the clipped ratio only; [`meter_precision_of`] also asks the unclipped scale,
+/// which saturation cannot pull towards 1.
 pub fn meter_precision(clipped_ratio: f64, class: Option<crate::manifest::MeterClass>) -> Option<Flag> {
+    meter_precision_of(clipped_ratio, None, class)
+}
+
+/// `meter_precision` when both the clipped ratio and, if there is one, the scale over the pixels
+/// unsaturated in both frames (`scale_unclipped`, [`super::unclipped`]) are within the meter
+/// class bound: a clipped ratio squeezed towards 1 by saturation must not claim that the meter
+/// explains a disagreement the unclipped scale shows is larger (as `within_uncertainty` asks
+/// both numbers, [`crate::explain::budget::within_uncertainty`]).
+pub fn meter_precision_of(clipped_ratio: f64, scale_unclipped: Option<f64>, class: Option<crate::manifest::MeterClass>) -> Option<Flag> {
     let class = class?;
+    let bound = class.bound() + 1e-12;
     let d = (clipped_ratio - 1.0).abs();
-    (d <= class.bound() + 1e-12).then(|| {
+    let du = scale_unclipped.map(|s| (s - 1.0).abs());
+    (d <= bound && du.is_none_or(|du| du <= bound)).then(|| {
+        let unclipped = du.map_or(String::new(), |du| format!(" (scale_unclipped: {:.1} %)", 100.0 * du));
         Flag::new(
             FlagKind::MeterPrecision,
-            format!("the {:.1} % disagreement is within the class {class:?} meter's ±{:.0} %", 100.0 * d, 100.0 * class.bound()),
+            format!("the {:.1} % disagreement{unclipped} is within the class {class:?} meter's ±{:.0} %", 100.0 * d, 100.0 * class.bound()),
         )
     })
 }
@@ -280,10 +375,18 @@ pub fn misaligned(log_pred: ArrayView2<'_, f64>, log_raw: ArrayView2<'_, f64>, m
     }
     let gain = if at_zero > 0.0 { 1.0 - best.2 / at_zero } else { 0.0 };
     ((best.0, best.1) != (0, 0) && gain > min_gain).then(|| {
+        // A best shift at the edge of the search is a bound, not a measurement: the offset may
+        // be larger (a yaw error of tens of degrees moves the scene by far more than the search).
+        let at_limit = best.0.abs() == max_shift || best.1.abs() == max_shift;
+        let limit = if at_limit {
+            format!(", the edge of the ±{:.0} px search: the true offset is at least this large", max_shift as f64 * pixel_scale)
+        } else {
+            String::new()
+        };
         Flag::new(
             FlagKind::Misaligned,
             format!(
-                "residual variance of log2 luminance falls {:.0} % when the prediction is shifted by ({:+.0}, {:+.0}) px (x, y) at full frame resolution",
+                "residual variance of log2 luminance falls {:.0} % when the prediction is shifted by ({:+.0}, {:+.0}) px (x, y) at full frame resolution{limit}",
                 100.0 * gain,
                 best.1 as f64 * pixel_scale,
                 best.0 as f64 * pixel_scale
@@ -363,56 +466,25 @@ pub fn high_pass(map: ArrayView2<'_, f64>, r: usize) -> ndarray::Array2<f64> {
     })
 }
 
-/// `saturation_masks_error`: the unclipped scale's tier ([`Tier::of_ratio`], `Inconclusive`
-/// when there is no unclipped scale) is worse than the clipped ratio's. The evidence gives
-/// both numbers, the saturated fractions and what to change in the capture; see
-/// [`super::unclipped`] for why clipping pulls the ratio towards 1.
-pub fn saturation_masks_error(
-    clipped_ratio: f64,
-    unclipped: Option<&super::unclipped::UnclippedScale>,
-    n_unclipped: usize,
-    n_valid: usize,
-    frac_sat_pred: f64,
-    frac_sat_raw: f64,
-) -> Option<Flag> {
-    let clipped_tier = Tier::of_ratio(clipped_ratio);
-    let unclipped_tier = unclipped.map_or(Tier::Inconclusive, |s| Tier::of_ratio(s.estimate));
-    if unclipped_tier <= clipped_tier {
-        return None;
-    }
-    let saturated = format!("{:.1} % of the predicted and {:.1} % of the raw pixels are saturated", 100.0 * frac_sat_pred, 100.0 * frac_sat_raw);
-    let advice = "shorten the exposure or add an ND filter so that the bright parts of the frame stay below saturation";
-    let evidence = match unclipped {
-        Some(s) => format!(
-            "clipped ratio {clipped_ratio:.4} (tier {}) but scale_unclipped {:.4} (95 % CI {:.4}–{:.4}, {}, over the {n_unclipped} of {n_valid} pixels unsaturated in both frames) is tier {}: {saturated}, and clipping counts them as agreement; {advice}",
-            clipped_tier.name(),
-            s.estimate,
-            s.ci_low,
-            s.ci_high,
-            s.method.name(),
-            unclipped_tier.name()
-        ),
-        None => format!(
-            "clipped ratio {clipped_ratio:.4} (tier {}) but no unclipped scale: only {n_unclipped} of {n_valid} pixels are unsaturated in both frames (at least {} needed), {saturated}; the tier is inconclusive; {advice}",
-            clipped_tier.name(),
-            super::unclipped::MIN_UNCLIPPED_PIXELS
-        ),
-    };
-    Some(Flag::new(FlagKind::SaturationMasksError, evidence))
-}
-
 /// Flags that come straight from the inputs rather than the images.
+///
+/// `lens_defaults_used`: the lens parameters not given, with the ISO 12232 default used for each
+/// (only those: a measured T is not reported as defaulted).
 pub fn lens_defaults_used(transmission: Option<f64>, vignetting: Option<f64>, off_axis_deg: Option<f64>) -> Option<Flag> {
-    let missing: Vec<&str> = [("T", transmission), ("f_v", vignetting), ("θ", off_axis_deg)]
-        .iter()
-        .filter(|(_, v)| v.is_none())
-        .map(|(n, _)| *n)
-        .collect();
+    let d = crate::photometry::exposure::LensParameters::default();
+    let missing: Vec<(&str, String)> = [
+        ("T", transmission, format!("T = {}", d.transmission)),
+        ("f_v", vignetting, format!("f_v = {}", d.vignetting)),
+        ("θ", off_axis_deg, format!("θ = {}°", d.off_axis_deg)),
+    ]
+    .into_iter()
+    .filter(|(_, v, _)| v.is_none())
+    .map(|(n, _, default)| (n, default))
+    .collect();
     (!missing.is_empty()).then(|| {
-        Flag::new(
-            FlagKind::LensDefaultsUsed,
-            format!("{} not measured: ISO 12232 defaults used (T = 0.9, f_v = 0.98, θ = 10°)", missing.join(", ")),
-        )
+        let names: Vec<&str> = missing.iter().map(|m| m.0).collect();
+        let defaults: Vec<&str> = missing.iter().map(|m| m.1.as_str()).collect();
+        Flag::new(FlagKind::LensDefaultsUsed, format!("{} not measured: ISO 12232 defaults used ({})", names.join(", "), defaults.join(", ")))
     })
 }
 
@@ -572,5 +644,95 @@ mod tests {
         let raw = Array2::from_shape_fn((h, w), |(y, _)| (1.0 + 0.02 * y as f64).log2());
         let pred = Array2::from_shape_fn((h, w), |(y, _)| (1.0 + 0.02 * y as f64 + 0.3).log2());
         assert!(misaligned(pred.view(), raw.view(), 3, 0.2, 1.0).is_none());
+    }
+
+    /// Maps each kind to its place in `ALL` by a match with no wildcard: adding a variant
+    /// without listing it fails to compile here, and listing it in the wrong place or twice
+    /// fails the assertions.
+    fn index(kind: FlagKind) -> usize {
+        match kind {
+            FlagKind::SunUnresolved => 0,
+            FlagKind::ClippedHdri => 1,
+            FlagKind::NdFlatField => 2,
+            FlagKind::MeterPrecision => 3,
+            FlagKind::LensDefaultsUsed => 4,
+            FlagKind::ExifMissing => 5,
+            FlagKind::WhiteLevelGuessed => 6,
+            FlagKind::WhiteLevelSuspect => 7,
+            FlagKind::Misaligned => 8,
+            FlagKind::WithinUncertainty => 9,
+            FlagKind::RenderClipped => 10,
+            FlagKind::SaturationMasksError => 11,
+            FlagKind::ScaleDisagrees => 12,
+        }
+    }
+
+    #[test]
+    fn all_lists_every_variant_once_in_declaration_order() {
+        for (i, &k) in FlagKind::ALL.iter().enumerate() {
+            assert_eq!(index(k), i, "{k:?} is at {i} in ALL");
+        }
+        // Declaration order is the derived Ord (rows sort their flags by it).
+        assert!(FlagKind::ALL.windows(2).all(|w| w[0] < w[1]));
+        // Names are unique and round-trip through serde.
+        let names: std::collections::BTreeSet<&str> = FlagKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(names.len(), FlagKind::ALL.len());
+        for k in FlagKind::ALL {
+            assert_eq!(serde_json::to_string(&k).unwrap(), format!("\"{}\"", k.name()));
+            assert!(!k.explanation().is_empty());
+        }
+    }
+
+    #[test]
+    fn lens_defaults_evidence_lists_only_the_defaults_used() {
+        let f = lens_defaults_used(None, None, None).unwrap();
+        assert_eq!(f.evidence, "T, f_v, θ not measured: ISO 12232 defaults used (T = 0.9, f_v = 0.98, θ = 10°)");
+        let f = lens_defaults_used(Some(0.85), None, Some(0.0)).unwrap();
+        assert_eq!(f.evidence, "f_v not measured: ISO 12232 defaults used (f_v = 0.98)");
+        assert!(lens_defaults_used(Some(0.85), Some(1.0), Some(0.0)).is_none());
+    }
+
+    #[test]
+    fn meter_precision_of_asks_the_unclipped_scale_too() {
+        let b = Some(crate::manifest::MeterClass::B); // ±10 %
+        assert!(meter_precision_of(1.066, None, b).is_some());
+        // Saturation squeezed the clipped ratio to 1.066 while the unclipped scale is 1.14: the
+        // meter's ±10 % does not explain a 14 % disagreement.
+        assert!(meter_precision_of(1.066, Some(1.14), b).is_none());
+        let f = meter_precision_of(1.03, Some(1.04), b).unwrap();
+        assert!(f.evidence.contains("3.0 % disagreement (scale_unclipped: 4.0 %)"), "{}", f.evidence);
+        assert_eq!(meter_precision(1.03, b).unwrap().evidence, "the 3.0 % disagreement is within the class B meter's ±10 %");
+    }
+
+    #[test]
+    fn a_shift_at_the_edge_of_the_search_is_reported_as_a_bound() {
+        // The prediction is the scene moved by 5 px; the search reaches 3: the best shift is at
+        // its edge, and the evidence says the offset is at least that.
+        let (h, w) = (40usize, 50usize);
+        let scene = |y: f64, x: f64| (0.9 * x).sin() + (0.7 * y).cos() + (0.5 * (x + y)).sin();
+        let raw = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64, x as f64));
+        let far = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64, x as f64 + 5.0));
+        let f = misaligned(far.view(), raw.view(), 3, 0.05, 1.0).unwrap();
+        assert!(f.evidence.contains("edge of the ±3 px search"), "{}", f.evidence);
+        let near = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64, x as f64 + 1.0));
+        let f = misaligned(near.view(), raw.view(), 3, 0.2, 1.0).unwrap();
+        assert!(!f.evidence.contains("edge"), "{}", f.evidence);
+    }
+
+    #[test]
+    fn nd_flat_field_evidence_says_when_the_map_is_mostly_not_radial() {
+        let (h, w) = (41usize, 61usize);
+        let (cy, cx) = (20.0, 30.0);
+        let d2 = cx * cx + cy * cy;
+        let rho2 = |y: usize, x: usize| ((y as f64 - cy).powi(2) + (x as f64 - cx).powi(2)) / d2;
+        // A pure radial trend explains all of the map (R² = 1).
+        let radial = Array2::from_shape_fn((h, w), |(y, x)| 0.3 * rho2(y, x));
+        let f = nd_flat_field(radial.view(), 0.0, 0.02, 5.0).unwrap();
+        assert!(f.evidence.contains("explains 100 %") && f.evidence.contains("no ND filter recorded"), "{}", f.evidence);
+        // The same trend under a stripe pattern 4× its variance: still a significant slope, but
+        // the evidence points at structure, not the ND.
+        let striped = Array2::from_shape_fn((h, w), |(y, x)| 0.3 * rho2(y, x) + if (x / 3) % 2 == 0 { 0.2 } else { -0.2 });
+        let f = nd_flat_field(striped.view(), 3.0, 0.02, 5.0).unwrap();
+        assert!(f.evidence.contains("most of the ratio map is not radial") && !f.evidence.contains("stops of ND"), "{}", f.evidence);
     }
 }

@@ -23,14 +23,26 @@
 //! [`MIN_UNCLIPPED_PIXELS`] pixels unsaturated in both frames there is no unclipped scale: its
 //! tier is [`Tier::Inconclusive`], so the row's tier is `inconclusive` (never a pass) unless
 //! the clipped ratio already fails (which, by the bound above, proves the capture fails).
-//! `saturation_masks_error` ([`super::flags::saturation_masks_error`]) is raised whenever the
-//! unclipped tier is the worse one.
+//!
+//! **Which flag says why** (issue #24: a flag never contradicts its evidence). When the
+//! unclipped tier is the worse one, the gap between the clipped ratio C and the unclipped scale
+//! U is split in two with the ratio of sums C_A over the *comparable* pixels (valid, unsaturated
+//! in both frames, above the noise floor in both; [`UnclippedEvidence::ratio_comparable`]):
+//! C → C_A is what leaving out the saturated (and dark) pixels does, C_A → U is the difference
+//! between a ratio of sums and a robust scale over the same pixels, i.e. structure in the ratio
+//! map. `saturation_masks_error` ([`saturation_masks_error`]) is raised only when saturated
+//! pixels are in the comparison and leaving them out moves the ratio into a worse tier (or,
+//! without an unclipped scale, when saturated pixels are at least as many as the dark ones
+//! among those not comparable); otherwise `scale_disagrees` ([`scale_disagrees`]) says that the
+//! disagreement is structure (or darkness), with no exposure advice. Every evidence text counts
+//! the frame's pixels apart: comparable, outside the view (image circle, panorama) or invalid,
+//! saturated, below the noise floor.
 
 use ndarray::ArrayView2;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use super::{flags, CompareOptions, Flag, Metrics, Tier};
+use super::{CompareOptions, Flag, FlagKind, Metrics, Tier};
 
 /// Fewest pixels unsaturated in both frames for an unclipped scale: one 16 × 16 tile's worth.
 /// Below it the frame is all but saturated and the verdict is `inconclusive`.
@@ -72,13 +84,47 @@ pub struct UnclippedScale {
     pub method: UnclippedMethod,
 }
 
-/// What the unsaturated pixels say: the scale, when there are enough of them.
+/// What the unsaturated pixels say: the scale, when there are enough of them, and how the
+/// frame's pixels divide between comparable, outside the view, saturated and dark.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnclippedEvidence {
     /// The unclipped scale (None: fewer than [`MIN_UNCLIPPED_PIXELS`] pixels to estimate it).
     pub scale: Option<UnclippedScale>,
-    /// Pixels unsaturated in both frames (and above the noise floor in both).
+    /// Pixels unsaturated in both frames (and above the noise floor in both): the comparable
+    /// pixels.
     pub n_unclipped: usize,
+    /// Pixels of the frame.
+    pub n_pixels: usize,
+    /// Pixels valid in both frames (inside the view, finite in both): [`Metrics::n_valid`].
+    pub n_valid: usize,
+    /// Valid pixels saturated in either frame (any channel at saturation, or luminance ≥ 1).
+    pub n_saturated: usize,
+    /// Valid pixels unsaturated in both frames but at or below the noise floor in either.
+    pub n_dark: usize,
+    /// Σ pred / Σ raw over the comparable pixels: the clipped ratio with the saturated and dark
+    /// pixels left out (None when there are none, or Σ raw = 0).
+    pub ratio_comparable: Option<f64>,
+}
+
+impl UnclippedEvidence {
+    /// Pixels outside the view (the fisheye's image circle, the panorama's coverage, the eroded
+    /// edge) or not finite in either frame.
+    pub fn n_outside(&self) -> usize {
+        self.n_pixels - self.n_valid
+    }
+
+    /// The pixel counts in words, e.g. `29733 of 124548 pixels are comparable: 0 outside the
+    /// view or invalid, 0 saturated in either frame, 94815 below the noise floor in either frame`.
+    pub fn counts(&self) -> String {
+        format!(
+            "{} of {} pixels are comparable: {} outside the view or invalid, {} saturated in either frame, {} below the noise floor in either frame",
+            self.n_unclipped,
+            self.n_pixels,
+            self.n_outside(),
+            self.n_saturated,
+            self.n_dark
+        )
+    }
 }
 
 /// The unclipped scale from an M0 estimate of pred/raw and its standard error.
@@ -109,29 +155,42 @@ pub fn unclipped_scale(
     let tile = options.tile.max(1);
     let tiles_x = w.div_ceil(tile);
     let mut tiles = vec![(0.0f64, 0.0f64, 0usize); h.div_ceil(tile) * tiles_x];
-    let mut n_unclipped = 0usize;
+    let (mut n_unclipped, mut n_valid, mut n_saturated, mut n_dark) = (0usize, 0usize, 0usize, 0usize);
+    let (mut sum_pred, mut sum_raw) = (0.0f64, 0.0f64);
     for ((y, x), &ok) in valid.indexed_iter() {
         let (p, r) = (pred[(y, x)], raw[(y, x)]);
-        let unsaturated = !pred_saturated[(y, x)] && !raw_saturated[(y, x)] && p < 1.0 && r < 1.0;
-        if ok && unsaturated && p > options.noise_floor && r > options.noise_floor {
+        // The pixels compare_frames counts as valid (n_valid, the saturated fractions' base).
+        if !ok || !(p.is_finite() && r.is_finite()) {
+            continue;
+        }
+        n_valid += 1;
+        if pred_saturated[(y, x)] || raw_saturated[(y, x)] || p >= 1.0 || r >= 1.0 {
+            n_saturated += 1;
+        } else if p <= options.noise_floor || r <= options.noise_floor {
+            n_dark += 1;
+        } else {
             n_unclipped += 1;
+            sum_pred += p;
+            sum_raw += r;
             let t = &mut tiles[(y / tile) * tiles_x + x / tile];
             t.0 += p;
             t.1 += r;
             t.2 += 1;
         }
     }
+    let ratio_comparable = (n_unclipped > 0 && sum_raw > 0.0).then(|| sum_pred / sum_raw);
+    let mut evidence = UnclippedEvidence { scale: None, n_unclipped, n_pixels: h * w, n_valid, n_saturated, n_dark, ratio_comparable };
     if n_unclipped < MIN_UNCLIPPED_PIXELS {
-        return UnclippedEvidence { scale: None, n_unclipped };
+        return evidence;
     }
-    let scale = match m0.filter(|(e, _)| e.is_finite() && *e > 0.0) {
+    evidence.scale = match m0.filter(|(e, se)| e.is_finite() && *e > 0.0 && se.is_finite() && *se >= 0.0) {
         Some((estimate, se)) => Some(m0_scale(estimate, se)),
         None => {
             let used: Vec<(f64, f64)> = tiles.iter().filter(|t| t.2 > 0).map(|&(p, r, n)| ((p / r).ln(), n as f64)).collect();
             tile_median_scale(&used, options)
         }
     };
-    UnclippedEvidence { scale, n_unclipped }
+    evidence
 }
 
 /// Weighted median of (value, weight) pairs: the smallest value whose cumulative weight
@@ -192,8 +251,104 @@ pub struct Assessment {
 pub fn assess(metrics: &Metrics, unclipped: &UnclippedEvidence) -> Assessment {
     let clipped_tier = Tier::of_ratio(metrics.clipped_ratio);
     let unclipped_tier = unclipped.scale.map_or(Tier::Inconclusive, |s| Tier::of_ratio(s.estimate));
-    let flag = flags::saturation_masks_error(metrics.clipped_ratio, unclipped.scale.as_ref(), unclipped.n_unclipped, metrics.n_valid, metrics.frac_sat_pred, metrics.frac_sat_raw);
+    let flag = if unclipped_tier <= clipped_tier {
+        None
+    } else if saturation_explains(clipped_tier, unclipped) {
+        Some(saturation_masks_error(metrics.clipped_ratio, unclipped, metrics.frac_sat_pred, metrics.frac_sat_raw))
+    } else {
+        Some(scale_disagrees(metrics.clipped_ratio, unclipped))
+    };
     Assessment { tier: clipped_tier.max(unclipped_tier), clipped_tier, unclipped_tier, flag }
+}
+
+/// Whether saturation is (part of) why the unclipped tier is worse than the clipped one: there
+/// are saturated pixels, and leaving them out moves the ratio of sums into a worse tier; or,
+/// without an unclipped scale, saturated pixels are at least as many as the dark ones among the
+/// valid pixels that are not comparable.
+fn saturation_explains(clipped_tier: Tier, u: &UnclippedEvidence) -> bool {
+    if u.n_saturated == 0 {
+        return false;
+    }
+    match (u.scale, u.ratio_comparable) {
+        (Some(_), Some(c_a)) => Tier::of_ratio(c_a) > clipped_tier,
+        (Some(_), None) => false,
+        (None, _) => u.n_saturated >= u.n_dark,
+    }
+}
+
+fn scale_text(s: &UnclippedScale) -> String {
+    format!("scale_unclipped {:.4} (95 % CI {:.4}–{:.4}, {})", s.estimate, s.ci_low, s.ci_high, s.method.name())
+}
+
+/// `saturation_masks_error`: saturated pixels are in the comparison and clipping hides an error
+/// (see the module doc for when [`assess`] raises it). The evidence gives the clipped ratio, the
+/// unclipped scale, the ratio of sums without the saturated pixels, the pixel counts, the
+/// saturated fractions and what to change in the capture.
+pub fn saturation_masks_error(clipped_ratio: f64, u: &UnclippedEvidence, frac_sat_pred: f64, frac_sat_raw: f64) -> Flag {
+    let clipped_tier = Tier::of_ratio(clipped_ratio);
+    let saturated = format!("{:.1} % of the predicted and {:.1} % of the raw pixels are saturated", 100.0 * frac_sat_pred, 100.0 * frac_sat_raw);
+    let advice = "shorten the exposure or add an ND filter so that the bright parts of the frame stay below saturation";
+    let evidence = match (u.scale, u.ratio_comparable) {
+        (Some(s), Some(c_a)) => {
+            let unclipped_tier = Tier::of_ratio(s.estimate);
+            let structure = if unclipped_tier > Tier::of_ratio(c_a) {
+                format!("; beyond that, the comparable pixels' ratio of sums (tier {}) and their robust scale (tier {}) disagree: structure in the ratio map too (see `misaligned` and the explanation's model terms)", Tier::of_ratio(c_a).name(), unclipped_tier.name())
+            } else {
+                String::new()
+            };
+            format!(
+                "clipped ratio {clipped_ratio:.4} (tier {}) but {} is tier {}: leaving out the {} saturated pixels moves the ratio of sums to {c_a:.4} (tier {}); {}; {saturated}, and clipping counts them as agreement{structure}; {advice}",
+                clipped_tier.name(),
+                scale_text(&s),
+                unclipped_tier.name(),
+                u.n_saturated,
+                Tier::of_ratio(c_a).name(),
+                u.counts()
+            )
+        }
+        _ => format!(
+            "clipped ratio {clipped_ratio:.4} (tier {}) but no unclipped scale: {} (at least {MIN_UNCLIPPED_PIXELS} comparable needed), {saturated}; the tier is inconclusive; {advice}",
+            clipped_tier.name(),
+            u.counts()
+        ),
+    };
+    Flag::new(FlagKind::SaturationMasksError, evidence)
+}
+
+/// `scale_disagrees`: the unclipped tier is worse than the clipped one and saturation is not the
+/// reason (see the module doc): the comparable pixels' ratio of sums already differs from their
+/// robust scale (structure in the ratio map), or there is no unclipped scale because too few
+/// pixels are above the noise floor or in the view. No exposure advice.
+pub fn scale_disagrees(clipped_ratio: f64, u: &UnclippedEvidence) -> Flag {
+    let clipped_tier = Tier::of_ratio(clipped_ratio);
+    let evidence = match u.scale {
+        Some(s) => {
+            let sums = match u.ratio_comparable {
+                Some(c_a) => format!("over the same comparable pixels the ratio of sums is {c_a:.4} (tier {})", Tier::of_ratio(c_a).name()),
+                None => "the comparable pixels have no ratio of sums".to_string(),
+            };
+            format!(
+                "clipped ratio {clipped_ratio:.4} (tier {}) but {} is tier {}, and not because of saturation: {sums}, so the comparable pixels do not agree on one scale; the disagreement is structure in the ratio map (see `misaligned` and the explanation's model terms), not exposure; {}",
+                clipped_tier.name(),
+                scale_text(&s),
+                Tier::of_ratio(s.estimate).name(),
+                u.counts()
+            )
+        }
+        None => {
+            let why = if u.n_dark > u.n_saturated {
+                "most valid pixels that are not comparable are below the noise floor: the frame is too dark where it is compared, or the view does not match it"
+            } else {
+                "the view covers too few valid pixels"
+            };
+            format!(
+                "clipped ratio {clipped_ratio:.4} (tier {}) but no unclipped scale: {} (at least {MIN_UNCLIPPED_PIXELS} comparable needed); {why}, not saturation; the tier is inconclusive",
+                clipped_tier.name(),
+                u.counts()
+            )
+        }
+    };
+    Flag::new(FlagKind::ScaleDisagrees, evidence)
 }
 
 #[cfg(test)]
@@ -238,7 +393,7 @@ mod tests {
         let a = assess(&m, &u);
         assert_eq!((a.clipped_tier, a.unclipped_tier, a.tier), (Tier::A, Tier::C, Tier::C));
         let flag = a.flag.expect("saturation_masks_error");
-        assert_eq!(flag.kind, super::super::FlagKind::SaturationMasksError);
+        assert_eq!(flag.kind, FlagKind::SaturationMasksError);
         assert!(flag.evidence.contains("1.1400") && flag.evidence.contains("62.5 %"), "{}", flag.evidence);
     }
 
@@ -304,5 +459,94 @@ mod tests {
         let (_, valid, ps, rs) = metrics_of(&pred, &raw);
         let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert!((u.scale.unwrap().estimate - 1.1).abs() < 1e-12, "{u:?}");
+    }
+
+    #[test]
+    fn zero_saturated_pixels_never_raise_saturation_masks_error() {
+        // No pixel saturates (all below 0.5): pred = 1.2 × raw on 60 % of the 16-px tiles and
+        // 0.7 × raw on the rest, so the ratio of sums is 0.6·1.2 + 0.4·0.7 = 1.00 (tier A) while
+        // the pixel-weighted tile median is 1.2 (tier C). The rule makes the row tier C, and the
+        // flag that says why is scale_disagrees, with no exposure advice.
+        let raw = Array2::from_elem((80, 80), 0.3);
+        let pred = Array2::from_shape_fn((80, 80), |(y, x)| if (y / 16) * 5 + x / 16 < 15 { 0.36 } else { 0.21 });
+        let (m, valid, ps, rs) = metrics_of(&pred, &raw);
+        assert_eq!((m.frac_sat_pred, m.frac_sat_raw), (0.0, 0.0));
+        assert!((m.clipped_ratio - 1.0).abs() < 1e-12, "{}", m.clipped_ratio);
+        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        assert!((u.scale.unwrap().estimate - 1.2).abs() < 1e-12, "{u:?}");
+        assert_eq!((u.n_saturated, u.n_dark, u.n_unclipped, u.n_pixels), (0, 0, 6400, 6400));
+        let a = assess(&m, &u);
+        assert_eq!((a.clipped_tier, a.unclipped_tier, a.tier), (Tier::A, Tier::C, Tier::C));
+        let f = a.flag.unwrap();
+        assert_eq!(f.kind, FlagKind::ScaleDisagrees);
+        assert!(f.evidence.contains("not because of saturation") && f.evidence.contains("0 saturated in either frame"), "{}", f.evidence);
+        assert!(!f.evidence.contains("ND filter") && !f.evidence.contains("exposure or"), "no exposure advice: {}", f.evidence);
+        // The same frame under a fixed M0 estimate (the explanation stage's) behaves the same.
+        let u = unclipped_scale(Some((1.2, 0.001)), pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        assert_eq!(assess(&m, &u).flag.unwrap().kind, FlagKind::ScaleDisagrees);
+    }
+
+    #[test]
+    fn saturation_that_does_not_move_the_tier_is_not_blamed() {
+        // The frame above with 16 rows saturated in both frames on top: saturated pixels are in
+        // the comparison, but leaving them out leaves the ratio of sums at 1.00 (tier A): the
+        // gap to the robust 1.2 is structure, so scale_disagrees, not saturation_masks_error.
+        let raw = Array2::from_shape_fn((96, 80), |(y, _)| if y < 16 { 1.0 } else { 0.3 });
+        let pred = Array2::from_shape_fn((96, 80), |(y, x)| if y < 16 { 1.0 } else if ((y - 16) / 16) * 5 + x / 16 < 15 { 0.36 } else { 0.21 });
+        let (m, valid, ps, rs) = metrics_of(&pred, &raw);
+        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        assert_eq!(u.n_saturated, 16 * 80);
+        assert!((u.ratio_comparable.unwrap() - 1.0).abs() < 1e-12);
+        let a = assess(&m, &u);
+        assert_eq!(a.tier, Tier::C);
+        assert_eq!(a.flag.unwrap().kind, FlagKind::ScaleDisagrees);
+    }
+
+    #[test]
+    fn evidence_counts_outside_saturated_and_dark_pixels_apart() {
+        // A 100×100 frame whose valid pixels are a disc of radius 40 (an image circle); inside
+        // it a 10-row band is saturated in both frames and the 10 rows below it are dark
+        // (below the noise floor); the rest is a 14 % bias. Every count is checked against
+        // a direct count of the masks.
+        let (h, w) = (100usize, 100usize);
+        let inside = |y: usize, x: usize| (y as f64 + 0.5 - 50.0).powi(2) + (x as f64 + 0.5 - 50.0).powi(2) <= 1600.0;
+        let valid = Array2::from_shape_fn((h, w), |(y, x)| inside(y, x));
+        let raw = Array2::from_shape_fn((h, w), |(y, _)| match y {
+            10..=19 => 1.0,
+            20..=29 => 1e-6,
+            _ => 0.3,
+        });
+        let pred = Array2::from_shape_fn((h, w), |(y, x)| if (10..=19).contains(&y) { 1.0 } else { 1.14 * raw[(y, x)] });
+        let (ps, rs) = (pred.mapv(|v| v >= 1.0), raw.mapv(|v| v >= 1.0));
+        let opts = CompareOptions::default();
+        assert!(1.14e-6 < opts.noise_floor, "the dark rows must be below the floor");
+        let m = super::super::compare_frames(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &opts).unwrap();
+        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &opts);
+        let count = |f: &dyn Fn(usize, usize) -> bool| (0..h).flat_map(|y| (0..w).map(move |x| (y, x))).filter(|&(y, x)| inside(y, x) && f(y, x)).count();
+        let (sat, dark) = (count(&|y, _| (10..=19).contains(&y)), count(&|y, _| (20..=29).contains(&y)));
+        let n_valid = count(&|_, _| true);
+        assert_eq!((u.n_pixels, u.n_valid, u.n_saturated, u.n_dark, u.n_unclipped), (h * w, n_valid, sat, dark, n_valid - sat - dark));
+        assert_eq!(u.n_valid, m.n_valid);
+        assert_eq!(u.counts(), format!("{} of 10000 pixels are comparable: {} outside the view or invalid, {sat} saturated in either frame, {dark} below the noise floor in either frame", n_valid - sat - dark, h * w - n_valid));
+        let f = assess(&m, &u).flag.unwrap();
+        assert_eq!(f.kind, FlagKind::SaturationMasksError);
+        assert!(f.evidence.contains(&u.counts()), "{}", f.evidence);
+    }
+
+    #[test]
+    fn a_dark_frame_without_an_unclipped_scale_is_not_called_saturated() {
+        // Everything below the noise floor but one saturated pixel in both: no unclipped scale
+        // (inconclusive), and what is missing is light, not headroom.
+        let mut raw = Array2::from_elem((32, 32), 1e-7);
+        raw[(0, 0)] = 1.0;
+        let pred = raw.clone();
+        let (m, valid, ps, rs) = metrics_of(&pred, &raw);
+        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        assert_eq!((u.scale, u.n_saturated, u.n_dark), (None, 1, 1023));
+        let a = assess(&m, &u);
+        assert_eq!(a.tier, Tier::Inconclusive);
+        let f = a.flag.unwrap();
+        assert_eq!(f.kind, FlagKind::ScaleDisagrees);
+        assert!(f.evidence.contains("below the noise floor") && !f.evidence.contains("ND filter"), "{}", f.evidence);
     }
 }

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::CameraModel;
 pub use budget::{Budget, BudgetInputs, ClippedRatio, Contribution};
-pub use models::{select_model, Candidate, Model, ModelError, Selection, Term, TermEstimate, TileObservation};
+pub use models::{select_model, Candidate, Model, ModelError, NotIdentifiable, Selection, Term, TermEstimate, TileObservation};
 
 /// Tile side (pixels of the developed frame) of the model fit's observations.
 pub const MODEL_TILE: usize = 12;
@@ -49,12 +49,32 @@ pub struct Explanation {
     pub m0_pred_over_raw_se: Option<f64>,
     /// Why the models could not be fitted.
     pub model_error: Option<String>,
+    /// Candidate models excluded from selection because the frame cannot identify them
+    /// (rank-deficient or ill-conditioned normal matrix, [`models::identifiability`]), each with
+    /// the terms that could not be separated and why. Absent from JSON when every model is
+    /// identifiable.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub not_identifiable: Vec<NotIdentifiableModel>,
     /// The uncertainty budget.
     pub budget: Option<Budget>,
     /// Render frames: the renderer convention difference the fitted scale sits on, if any
     /// ([`conventions::name_convention`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub convention: Option<conventions::ConventionMatch>,
+}
+
+/// A candidate model the frame cannot identify (in [`Explanation::not_identifiable`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NotIdentifiableModel {
+    /// The model's name (`M0+flare`, `M3`, …).
+    pub model: String,
+    /// The terms that could not be separated.
+    pub terms: Vec<String>,
+    /// Condition number of its scaled normal matrix; absent when it is rank-deficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition_number: Option<f64>,
+    /// Which terms could not be separated, why, and the bound ([`models::MAX_CONDITION`]).
+    pub reason: String,
 }
 
 impl Explanation {
@@ -140,23 +160,37 @@ fn par_from_shape_fn(dim: (usize, usize), f: impl Fn((usize, usize)) -> f64 + Sy
 
 /// The [`Explanation`] record of a selection (and budget).
 pub fn explanation(selection: Result<&Selection, &ModelError>, budget: Option<Budget>) -> Explanation {
+    // Every number that leaves the stage is finite: a value that cannot be computed is absent.
+    let finite = |v: f64| v.is_finite().then_some(v);
     match selection {
         Ok(s) => {
             let fit = s.selected();
+            let not_identifiable: Vec<NotIdentifiableModel> = s
+                .not_identifiable()
+                .map(|(f, n)| NotIdentifiableModel {
+                    model: f.model.name(),
+                    terms: n.terms.iter().map(|t| t.name().to_string()).collect(),
+                    condition_number: n.condition.filter(|c| c.is_finite()),
+                    reason: n.reason.clone(),
+                })
+                .collect();
             Explanation {
                 model: Some(fit.model.name()),
                 model_aic: Some(s.fits[s.aic_pick].model.name()),
-                aic: Some(s.aic[s.bic_pick]),
-                bic: Some(s.bic[s.bic_pick]),
+                aic: finite(s.aic[s.bic_pick]),
+                bic: finite(s.bic[s.bic_pick]),
                 n_observations: s.n,
-                sigma: Some(s.sigma),
-                design_effect: Some(s.design_effect),
-                explained: Some(s.explained()),
-                terms: s.terms.clone(),
-                candidates: s.candidates(),
+                sigma: finite(s.sigma),
+                design_effect: finite(s.design_effect),
+                explained: finite(s.explained()),
+                terms: s.terms.iter().filter(|t| t.estimate.is_finite() && t.se.is_finite() && t.explained.is_finite()).cloned().collect(),
+                // A candidate without finite criteria is not identifiable (its fit left the
+                // model's domain) and listed there instead.
+                candidates: s.candidates().into_iter().filter(|c| c.aic.is_finite() && c.bic.is_finite()).collect(),
                 m0_pred_over_raw: s.m0_pred_over_raw().map(|m| m.0),
                 m0_pred_over_raw_se: s.m0_pred_over_raw().map(|m| m.1),
                 model_error: None,
+                not_identifiable,
                 budget,
                 convention: None,
             }

@@ -42,6 +42,18 @@
 //! prediction by less than [`MIN_TERM_EFFECT`] (1 %) everywhere is not eligible: it is the
 //! simpler model within what the comparison resolves. The model picked is the BIC's (large n:
 //! the AIC tends to keep spurious terms); both are reported.
+//!
+//! **Identifiability** (issue #24). A model whose terms the frame cannot tell apart — a flat
+//! prediction makes `flare` (b / mean P) a second scale; a constant ρ² over the usable pixels
+//! does the same to `radial` — has a singular or ill-conditioned normal matrix JᵀWJ: its
+//! estimates trade off along a direction the data do not constrain, and its standard errors are
+//! not defined (NaN from a failed inversion) or meaningless. [`identifiability`] measures the
+//! condition number of JᵀWJ with its columns scaled to unit diagonal (Belsley, Kuh & Welsch 1980,
+//! *Regression Diagnostics*, ch. 3: the scaled, uncentred design) at the fit's optimum; a model
+//! that is rank-deficient, exceeds [`MAX_CONDITION`], or has a standard error that cannot be
+//! computed is **not identifiable**: it is excluded from selection (so the BIC falls back to the
+//! best identifiable model), the common scale σ̂ and design effect come from the largest
+//! identifiable model, and the explanation names the terms that could not be separated and why.
 
 use ndarray::{ArrayView2, ArrayView3};
 use rayon::prelude::*;
@@ -189,6 +201,9 @@ pub enum ModelError {
     TooFewObservations { have: usize, need: usize },
     #[error("arrays differ in shape: {0}")]
     Shape(String),
+    /// No candidate model is identifiable (not even the scale alone).
+    #[error("no explanatory model is identifiable on this frame: {0}")]
+    NotIdentifiable(String),
 }
 
 /// Minimum observations for the fit (the largest model has 6 parameters).
@@ -418,8 +433,14 @@ pub struct Fit {
     pub model: Model,
     /// Parameters (absent terms at their absent value).
     pub params: [f64; N_PARAMS],
-    /// Standard errors (NaN for absent terms).
-    pub se: [f64; N_PARAMS],
+    /// Standard errors (None for absent terms, and for every term when the normal matrix
+    /// cannot be inverted or the residual scale is not finite).
+    pub se: [Option<f64>; N_PARAMS],
+    /// Condition number of the scaled normal matrix at the optimum ([`identifiability`]); None
+    /// when it is rank-deficient (or the model has no free parameter).
+    pub condition: Option<f64>,
+    /// Why the model is not identifiable on this frame (None: it is).
+    pub not_identifiable: Option<NotIdentifiable>,
     /// Residuals y − ŷ per observation.
     pub residuals: Vec<f64>,
     /// The fit's own Huber scale.
@@ -520,23 +541,228 @@ pub fn fit_model_from(obs: &[TileObservation], model: Model, start: Option<[f64;
         }
     }
     let scale = mad_scale(&r);
-    let mut se = [f64::NAN; N_PARAMS];
+    let deff = design_effect(obs, &r, free.len());
+    let mut se = [None; N_PARAMS];
+    let (mut condition, mut not_identifiable) = (None, None);
     if !free.is_empty() {
         let (jtj, _) = normal_equations(&grads, &r, scale, &free);
-        let weights: Vec<f64> = r.iter().map(|&v| huber_weight(v / scale)).collect();
-        let sw: f64 = weights.iter().sum();
-        let s2 = r.iter().zip(&weights).map(|(v, w)| w * v * v).sum::<f64>() / (sw - free.len() as f64).max(1.0);
-        if let Some(inv) = invert(&jtj) {
-            for (i, &p) in free.iter().enumerate() {
-                se[p] = (s2 * inv[i][i]).max(0.0).sqrt();
+        // Residuals are finite here unless a step left the model's domain (z ≤ 0), which the
+        // objective refuses; the weighted sum skips non-finite ones as the normal matrix does.
+        let (mut sw, mut swr2) = (0.0, 0.0);
+        for &v in r.iter().filter(|v| v.is_finite()) {
+            let w = huber_weight(v / scale);
+            sw += w;
+            swr2 += w * v * v;
+        }
+        let s2 = swr2 / (sw - free.len() as f64).max(1.0);
+        let (cond, problem) = identifiability(&jtj, &free, obs);
+        condition = cond;
+        not_identifiable = problem;
+        let outside = r.iter().filter(|v| !v.is_finite()).count();
+        if not_identifiable.is_none() && outside > 0 {
+            not_identifiable = Some(NotIdentifiable::singular(model, &format!("the fit predicts no positive signal on {outside} of {} tile observations (its loss is not finite)", r.len())));
+        }
+        if not_identifiable.is_none() {
+            match invert(&jtj) {
+                Some(inv) => {
+                    for (i, &p) in free.iter().enumerate() {
+                        let v = (s2 * inv[i][i]).max(0.0).sqrt() * deff.sqrt();
+                        se[p] = v.is_finite().then_some(v);
+                    }
+                }
+                None => not_identifiable = Some(NotIdentifiable::singular(model, "the normal matrix could not be inverted")),
+            }
+            if not_identifiable.is_none() {
+                if let Some(&p) = free.iter().find(|&&p| se[p].is_none()) {
+                    not_identifiable = Some(NotIdentifiable::singular(model, &format!("the standard error of {} is not finite (residual scale {s2:e})", PARAM_NAMES[p])));
+                }
             }
         }
     }
-    let deff = design_effect(obs, &r, free.len());
-    for v in se.iter_mut() {
-        *v *= deff.sqrt();
+    Fit { model, params, se, condition, not_identifiable, residuals: r, scale, design_effect: deff, converged, iterations }
+}
+
+/// Largest condition number of the scaled normal matrix (unit diagonal) for which a model is
+/// identifiable: 10⁶, i.e. a condition index (Belsley, Kuh & Welsch 1980) of 10³ of the scaled
+/// design. At κ = 10⁶ some combination of the model's terms, each scaled to the same size,
+/// changes the prediction of every tile by at most 10⁻³ of what each term does alone: the
+/// same order as the model's own tile approximation (the second-order expansion of the tile
+/// mean, the P-weighted centroid), so the data cannot tell that combination from zero and the
+/// estimates along it are set by the approximation, not the frame. Belsley et al. call
+/// condition indices of 30–100 strong dependencies; the bound is looser because those terms
+/// are still estimated with finite (if inflated) standard errors that the √deff-inflated SEs
+/// report honestly, whereas beyond 10³ the two terms are one. The models of the bundled dataset
+/// (every candidate, all frames) stay below it (measured κ in docs/validation/geometry_faults.md).
+pub const MAX_CONDITION: f64 = 1e6;
+
+/// Below this ratio of the smallest to the largest eigenvalue (relative to f64 rounding of the
+/// normal matrix's entries) the scaled normal matrix is numerically singular: rank-deficient.
+const RANK_TOLERANCE: f64 = 1e-13;
+
+/// A term counts as involved in a near-dependence when its share of the weak direction (the
+/// squared component of the unit eigenvector) is at least this.
+const INVOLVED_SHARE: f64 = 0.05;
+
+/// Names of the parameter slots, for messages.
+const PARAM_NAMES: [&str; N_PARAMS] = ["scale", "cos4", "radial", "flare", "channel (gain_r)", "channel (gain_b)"];
+
+/// Why a model is not identifiable on a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NotIdentifiable {
+    /// Terms that could not be separated (from the weak directions of the normal matrix).
+    pub terms: Vec<Term>,
+    /// Condition number of the scaled normal matrix (None: rank-deficient).
+    pub condition: Option<f64>,
+    /// The explanation in words: which terms, why, and the bound.
+    pub reason: String,
+}
+
+impl NotIdentifiable {
+    fn singular(model: Model, why: &str) -> Self {
+        NotIdentifiable { terms: model.terms(), condition: None, reason: why.to_string() }
     }
-    Fit { model, params, se, residuals: r, scale, design_effect: deff, converged, iterations }
+}
+
+/// Condition number of the scaled normal matrix `jtj` (over the `free` parameter slots) and,
+/// when the model is not identifiable (rank-deficient, or κ > [`MAX_CONDITION`]), which terms
+/// could not be separated and why. `jtj` is scaled to unit diagonal (D^{-1/2} JᵀWJ D^{-1/2},
+/// Belsley et al. 1980 §3.3) so that the terms' units do not matter; its eigenvalues come from
+/// cyclic Jacobi rotations ([`symmetric_eigen`]); the weak directions are the eigenvectors
+/// with λ < λ_max / [`MAX_CONDITION`], and the terms with a share of at least
+/// [`INVOLVED_SHARE`] in one of them are named, each with the spread of its covariate over the
+/// tile observations (`obs`), which is why it could not be separated.
+pub fn identifiability(jtj: &[Vec<f64>], free: &[usize], obs: &[TileObservation]) -> (Option<f64>, Option<NotIdentifiable>) {
+    let k = free.len();
+    let max_diag = (0..k).map(|i| jtj[i][i]).fold(0.0f64, f64::max);
+    if !(max_diag > 0.0) || !max_diag.is_finite() {
+        let terms = slots_to_terms(free);
+        return (None, Some(NotIdentifiable { reason: format!("{} have no effect on any usable tile observation", term_list(&terms)), terms, condition: None }));
+    }
+    // A term whose column is zero (no effect anywhere) is rank-deficient on its own.
+    let dead: Vec<usize> = (0..k).filter(|&i| !(jtj[i][i] > RANK_TOLERANCE * max_diag)).collect();
+    if !dead.is_empty() {
+        let terms = slots_to_terms(&dead.iter().map(|&i| free[i]).collect::<Vec<_>>());
+        let why: Vec<String> = terms.iter().map(|&t| covariate_spread(t, obs)).collect();
+        return (None, Some(NotIdentifiable { reason: format!("{} {} no effect on the usable tile observations ({})", term_list(&terms), if terms.len() == 1 { "has" } else { "have" }, why.join("; ")), terms, condition: None }));
+    }
+    let d: Vec<f64> = (0..k).map(|i| jtj[i][i].sqrt()).collect();
+    let scaled: Vec<Vec<f64>> = (0..k).map(|i| (0..k).map(|j| jtj[i][j] / (d[i] * d[j])).collect()).collect();
+    let (values, vectors) = symmetric_eigen(&scaled);
+    let lmax = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let lmin = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let singular = !(lmin > RANK_TOLERANCE * lmax);
+    let condition = (!singular).then(|| lmax / lmin);
+    if condition.is_some_and(|c| c <= MAX_CONDITION) {
+        return (condition, None);
+    }
+    // Weak directions and the terms in them.
+    let mut share = vec![0.0f64; k];
+    for (j, &l) in values.iter().enumerate() {
+        if !(l * MAX_CONDITION >= lmax) {
+            for i in 0..k {
+                share[i] = share[i].max(vectors[i][j] * vectors[i][j]);
+            }
+        }
+    }
+    let involved: Vec<usize> = (0..k).filter(|&i| share[i] >= INVOLVED_SHARE).map(|i| free[i]).collect();
+    let terms = slots_to_terms(&involved);
+    let how = match condition {
+        Some(c) => format!("condition number {c:.2e} of the scaled normal matrix exceeds the bound {MAX_CONDITION:.0e}"),
+        None => "the scaled normal matrix is singular (rank-deficient)".to_string(),
+    };
+    let why: Vec<String> = terms.iter().filter(|&&t| t != Term::Scale).map(|&t| covariate_spread(t, obs)).collect();
+    let reason = format!(
+        "{} indistinguishable on this frame: over the {} usable tile observations their effects are proportional ({how}){}",
+        term_list(&terms),
+        obs.len(),
+        if why.is_empty() { String::new() } else { format!("; {}", why.join("; ")) }
+    );
+    (condition, Some(NotIdentifiable { terms, condition, reason }))
+}
+
+/// The terms of parameter slots, in chain order, each once.
+fn slots_to_terms(slots: &[usize]) -> Vec<Term> {
+    Term::ALL.iter().copied().filter(|t| t.params().iter().any(|p| slots.contains(p))).collect()
+}
+
+/// `flare and radial` / `flare, radial and scale`.
+fn term_list(terms: &[Term]) -> String {
+    let names: Vec<&str> = terms.iter().map(|t| t.name()).collect();
+    match names.as_slice() {
+        [] => "no term".to_string(),
+        [one] => one.to_string(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// How a term's covariate varies over the tile observations (why it acts like another term).
+fn covariate_spread(term: Term, obs: &[TileObservation]) -> String {
+    let range = |f: &dyn Fn(&TileObservation) -> f64| {
+        obs.iter().map(f).filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    };
+    match term {
+        Term::Scale => "scale is constant by definition".to_string(),
+        Term::Cos4 => {
+            let (lo, hi) = range(&|o| o.ln_cos4);
+            format!("ln cos⁴θ spans only {lo:.4}…{hi:.4} over them, so the cos4 falloff acts like a scale or a radial term")
+        }
+        Term::Flare => {
+            let (lo, hi) = range(&|o| o.inv_mean_pred);
+            format!("1/mean(P) spans only {lo:.4e}…{hi:.4e} (×{:.4}) over them: the prediction is nearly uniform, so an additive flare acts like a scale", hi / lo)
+        }
+        Term::Radial => {
+            let (lo, hi) = range(&|o| o.rho2);
+            format!("ρ² spans only {lo:.4}…{hi:.4} over them, so the radial flat-field acts like a scale")
+        }
+        Term::Channel => {
+            let present: Vec<&str> = ["R", "G", "B"].into_iter().enumerate().filter(|(c, _)| obs.iter().any(|o| o.channel == *c)).map(|(_, n)| n).collect();
+            format!("channels observed: {}", if present.is_empty() { "none".to_string() } else { present.join(", ") })
+        }
+    }
+}
+
+/// Eigenvalues and eigenvectors (columns) of a small symmetric matrix by cyclic Jacobi
+/// rotations (Golub & Van Loan 2013, *Matrix Computations* 4th ed., §8.5.2), to rounding.
+pub fn symmetric_eigen(a: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let n = a.len();
+    let mut m: Vec<Vec<f64>> = a.to_vec();
+    let mut v: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect()).collect();
+    let norm: f64 = m.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
+    for _sweep in 0..100 {
+        let off: f64 = (0..n).flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j))).map(|(i, j)| m[i][j] * m[i][j]).sum::<f64>().sqrt();
+        if !(off > 1e-15 * norm) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if m[p][q] == 0.0 {
+                    continue;
+                }
+                // Rotation that zeroes m[p][q] (Golub & Van Loan Algorithm 8.5.1).
+                let tau = (m[q][q] - m[p][p]) / (2.0 * m[p][q]);
+                let t = tau.signum() / (tau.abs() + (1.0 + tau * tau).sqrt());
+                let t = if tau == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (mkp, mkq) = (m[k][p], m[k][q]);
+                    m[k][p] = c * mkp - s * mkq;
+                    m[k][q] = s * mkp + c * mkq;
+                }
+                for k in 0..n {
+                    let (mpk, mqk) = (m[p][k], m[q][k]);
+                    m[p][k] = c * mpk - s * mqk;
+                    m[q][k] = s * mpk + c * mqk;
+                }
+                for row in v.iter_mut() {
+                    let (vp, vq) = (row[p], row[q]);
+                    row[p] = c * vp - s * vq;
+                    row[q] = s * vp + c * vq;
+                }
+            }
+        }
+    }
+    ((0..n).map(|i| m[i][i]).collect(), v)
 }
 
 fn normal_equations(grads: &[[f64; N_PARAMS]], r: &[f64], s: f64, free: &[usize]) -> (Vec<Vec<f64>>, Vec<f64>) {
@@ -682,7 +908,13 @@ impl Selection {
     pub fn m0_pred_over_raw(&self) -> Option<(f64, f64)> {
         let fit = self.fits.iter().find(|f| f.model == Model::of(&[Term::Scale]))?;
         let v = (-fit.params[P_LN_A]).exp();
-        Some((v, v * fit.se[P_LN_A]))
+        let se = v * fit.se[P_LN_A]?;
+        (v.is_finite() && se.is_finite()).then_some((v, se))
+    }
+
+    /// The candidates that are not identifiable on this frame, with why (see the module doc).
+    pub fn not_identifiable(&self) -> impl Iterator<Item = (&Fit, &NotIdentifiable)> {
+        self.fits.iter().filter_map(|f| f.not_identifiable.as_ref().map(|n| (f, n)))
     }
 
     /// The selected (BIC) fit.
@@ -729,7 +961,15 @@ pub fn select_model_from(obs: &[TileObservation], previous: Option<(&Selection, 
             fit_model_from(obs, m, start)
         })
         .collect();
-    let full = fits.iter().max_by_key(|f| f.model.n_params()).expect("16 candidates");
+    // The common scale and design effect come from the largest identifiable model: a
+    // rank-deficient fit's residuals are those of a smaller model, an ill-conditioned one's are
+    // set partly by its arbitrary direction. M0 (one parameter, never collinear with itself)
+    // is identifiable on any frame with finite residuals; if not even it is, nothing is.
+    let identifiable: Vec<bool> = fits.iter().map(|f| f.not_identifiable.is_none()).collect();
+    let Some(full) = fits.iter().filter(|f| f.not_identifiable.is_none()).max_by_key(|f| f.model.n_params()) else {
+        let why: Vec<String> = fits.iter().filter_map(|f| f.not_identifiable.as_ref().map(|n| format!("{}: {}", f.model.name(), n.reason))).take(1).collect();
+        return Err(ModelError::NotIdentifiable(why.join("; ")));
+    };
     let sigma = full.scale.max(1e-12);
     let deff = full.design_effect;
     let n = obs.len();
@@ -738,13 +978,18 @@ pub fn select_model_from(obs: &[TileObservation], previous: Option<(&Selection, 
     // n/deff independent ones.
     let aic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) / deff + 2.0 * f.model.n_params() as f64).collect();
     let bic: Vec<f64> = fits.iter().map(|f| f.loss(sigma) / deff + n_eff.ln() * f.model.n_params() as f64).collect();
-    let eligible: Vec<bool> = fits.par_iter().map(|f| f.model.terms().iter().filter(|&&t| t != Term::Scale).all(|&t| term_effect(f, obs, t) >= MIN_TERM_EFFECT)).collect();
-    let argmin = |v: &[f64]| (0..v.len()).filter(|&i| eligible[i]).min_by(|&i, &j| v[i].total_cmp(&v[j]).then(i.cmp(&j))).unwrap_or(0);
-    let (aic_pick, bic_pick) = (argmin(&aic), argmin(&bic));
+    let relevant: Vec<bool> = fits.par_iter().map(|f| f.model.terms().iter().filter(|&&t| t != Term::Scale).all(|&t| term_effect(f, obs, t) >= MIN_TERM_EFFECT)).collect();
+    let eligible: Vec<bool> = (0..fits.len()).map(|i| relevant[i] && identifiable[i] && aic[i].is_finite() && bic[i].is_finite()).collect();
+    let argmin = |v: &[f64]| (0..v.len()).filter(|&i| eligible[i]).min_by(|&i, &j| v[i].total_cmp(&v[j]).then(i.cmp(&j)));
+    let (Some(aic_pick), Some(bic_pick)) = (argmin(&aic), argmin(&bic)) else {
+        return Err(ModelError::NotIdentifiable("no candidate has a finite AIC and BIC".into()));
+    };
     let discrepancy = 2.0 * obs.iter().map(|o| huber_rho(o.y / sigma)).sum::<f64>();
     let selected = &fits[bic_pick];
     let selected_loss = selected.loss(sigma);
     let mut terms = Vec::new();
+    // The selected model is identifiable, so each of its free parameters has a finite SE.
+    let se = |i: usize| selected.se[i].ok_or_else(|| ModelError::NotIdentifiable(format!("{}: no standard error for {}", selected.model.name(), PARAM_NAMES[i])));
     for t in selected.model.terms() {
         let reduced = Model { mask: selected.model.mask & !(1 << t as u8) };
         // Models with `scale` are among the candidates already; only "without scale" is new.
@@ -752,22 +997,21 @@ pub fn select_model_from(obs: &[TileObservation], previous: Option<(&Selection, 
             Some(f) => f.loss(sigma),
             None => fit_model_from(obs, reduced, Some(selected.params)).loss(sigma),
         };
-        let explained = if discrepancy > 0.0 { ((reduced_loss - selected_loss) / discrepancy).max(0.0) } else { 0.0 };
+        let explained = if discrepancy > 0.0 && reduced_loss.is_finite() { ((reduced_loss - selected_loss) / discrepancy).max(0.0) } else { 0.0 };
         let p = &selected.params;
-        let se = &selected.se;
         match t {
             Term::Scale => {
                 // pred/raw = 1/a; SE by the delta method.
                 let v = (-p[P_LN_A]).exp();
-                terms.push(TermEstimate { term: t.name().into(), parameter: "pred_over_raw".into(), estimate: v, se: v * se[P_LN_A], explained });
+                terms.push(TermEstimate { term: t.name().into(), parameter: "pred_over_raw".into(), estimate: v, se: v * se(P_LN_A)?, explained });
             }
-            Term::Cos4 => terms.push(TermEstimate { term: t.name().into(), parameter: "cos4_exponent".into(), estimate: p[P_GAMMA], se: se[P_GAMMA], explained }),
-            Term::Flare => terms.push(TermEstimate { term: t.name().into(), parameter: "flare".into(), estimate: p[P_FLARE], se: se[P_FLARE], explained }),
-            Term::Radial => terms.push(TermEstimate { term: t.name().into(), parameter: "radial_k".into(), estimate: p[P_RADIAL], se: se[P_RADIAL], explained }),
+            Term::Cos4 => terms.push(TermEstimate { term: t.name().into(), parameter: "cos4_exponent".into(), estimate: p[P_GAMMA], se: se(P_GAMMA)?, explained }),
+            Term::Flare => terms.push(TermEstimate { term: t.name().into(), parameter: "flare".into(), estimate: p[P_FLARE], se: se(P_FLARE)?, explained }),
+            Term::Radial => terms.push(TermEstimate { term: t.name().into(), parameter: "radial_k".into(), estimate: p[P_RADIAL], se: se(P_RADIAL)?, explained }),
             Term::Channel => {
                 for (name, i) in [("gain_r", P_LN_GR), ("gain_b", P_LN_GB)] {
                     let v = p[i].exp();
-                    terms.push(TermEstimate { term: t.name().into(), parameter: name.into(), estimate: v, se: v * se[i], explained });
+                    terms.push(TermEstimate { term: t.name().into(), parameter: name.into(), estimate: v, se: v * se(i)?, explained });
                 }
             }
         }
@@ -817,10 +1061,10 @@ mod tests {
         let fit = sel.selected();
         assert_eq!(fit.model.name(), expected.name(), "BIC picked {} for truth {truth:?}; candidates {:?}", fit.model.name(), sel.candidates());
         for &p in &expected.free() {
-            let z = (fit.params[p] - truth[p]) / fit.se[p];
+            let z = (fit.params[p] - truth[p]) / fit.se[p].unwrap();
             // Recovery within 3 SE (the tile-centroid approximation adds a small bias on top
             // of the noise; the integration tests hold the dataset's cases to 2 SE).
-            assert!(z.abs() < 3.0, "param {p}: {} ± {} vs truth {}", fit.params[p], fit.se[p], truth[p]);
+            assert!(z.abs() < 3.0, "param {p}: {} ± {:?} vs truth {}", fit.params[p], fit.se[p], truth[p]);
         }
         sel
     }
@@ -907,5 +1151,143 @@ mod tests {
     fn too_few_observations_is_an_error() {
         let o = TileObservation { y: 0.0, channel: 1, ln_cos4: 0.0, rho2: 0.0, var_ln_cos4: 0.0, cov_ln_cos4_rho2: 0.0, inv_mean_pred: 1.0, tile: (0, 0) };
         assert!(matches!(select_model(&vec![o; 5]), Err(ModelError::TooFewObservations { .. })));
+    }
+
+    /// A 180×120 frame like [`frame`] but with a prediction that is the same grey 0.4 in
+    /// every channel and pixel (a uniform sky), raw = model(truth) × (1 + 0.5 % noise), and
+    /// only the pixels where `usable` holds.
+    fn flat_frame(truth: [f64; N_PARAMS], usable: impl Fn(usize, usize) -> bool, seed: u64) -> Vec<TileObservation> {
+        let (h, w) = (120usize, 180usize);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 0.005).unwrap();
+        let px_mm = 36.0 / w as f64;
+        let ln_cos4 = Array2::from_shape_fn((h, w), |(y, x)| {
+            let (u, v) = ((x as f64 + 0.5 - w as f64 / 2.0) * px_mm, (y as f64 + 0.5 - h as f64 / 2.0) * px_mm);
+            4.0 * (u.hypot(v) / 24.0).atan().cos().ln()
+        });
+        let rho2 = Array2::from_shape_fn((h, w), |(y, x)| ((x as f64 + 0.5 - w as f64 / 2.0).powi(2) + (y as f64 + 0.5 - h as f64 / 2.0).powi(2)) / ((w as f64 / 2.0).powi(2) + (h as f64 / 2.0).powi(2)));
+        let pred = Array3::from_elem((h, w, 3), 0.4);
+        let raw = Array3::from_shape_fn((h, w, 3), |(y, x, c)| model_factor(&truth, c, ln_cos4[(y, x)], rho2[(y, x)], 1.0 / 0.4) * 0.4 * (1.0 + noise.sample(&mut rng)));
+        let mask = Array2::from_shape_fn((h, w), |(y, x)| usable(y, x));
+        tile_observations(pred.view(), raw.view(), mask.view(), ln_cos4.view(), rho2.view(), 8).unwrap()
+    }
+
+    fn excluded<'a>(sel: &'a Selection, model: Model) -> &'a NotIdentifiable {
+        sel.fits.iter().find(|f| f.model == model).and_then(|f| f.not_identifiable.as_ref()).unwrap_or_else(|| panic!("{} should not be identifiable", model.name()))
+    }
+
+    #[test]
+    fn a_flat_prediction_makes_flare_a_second_scale_so_models_with_flare_are_not_identifiable() {
+        // A uniform grey prediction: the flare term b / mean(P) is the same for every tile, so
+        // it is the scale again. The truth is a 10 % bias with a real flare of 0.02 — which on
+        // this frame is indistinguishable from a further bias of 0.02 / 0.4 = 5 %.
+        let mut t = [0.0; N_PARAMS];
+        t[P_LN_A] = 0.1;
+        t[P_FLARE] = 0.02;
+        let sel = select_model(&flat_frame(t, |_, _| true, 21)).unwrap();
+        for m in Model::candidates().into_iter().filter(|m| m.has(Term::Flare)) {
+            let n = excluded(&sel, m);
+            assert!(n.terms.contains(&Term::Flare) && n.terms.contains(&Term::Scale), "{}: {n:?}", m.name());
+            assert!(n.reason.contains("indistinguishable") && n.reason.contains("nearly uniform"), "{}", n.reason);
+        }
+        let fit = sel.selected();
+        assert!(!fit.model.has(Term::Flare), "selected {}", fit.model.name());
+        assert!(fit.not_identifiable.is_none());
+        // The scale absorbs the flare: a·(1 + b/(a·0.4)) = 1.1052·(1 + 0.0452) → ln ≈ 0.1442,
+        // within 3 SE (noise 0.5 % per pixel over 810 observations).
+        let ln_a_total = (t[P_LN_A].exp() + 0.02 / 0.4).ln();
+        assert!((fit.params[P_LN_A] - ln_a_total).abs() < 3.0 * fit.se[P_LN_A].unwrap(), "{} vs {ln_a_total}", fit.params[P_LN_A]);
+        // Every identifiable fit has a finite SE for each of its parameters, and the selected
+        // model's terms carry them.
+        for f in sel.fits.iter().filter(|f| f.not_identifiable.is_none()) {
+            assert!(f.model.free().iter().all(|&p| f.se[p].is_some_and(f64::is_finite)), "{}: {:?}", f.model.name(), f.se);
+        }
+        assert!(sel.terms.iter().all(|t| t.se.is_finite() && t.se > 0.0), "{:?}", sel.terms);
+        let ex = crate::explain::explanation(Ok(&sel), None);
+        assert!(ex.not_identifiable.iter().any(|n| n.model == "M0+flare" && n.reason.contains("flare")), "{:?}", ex.not_identifiable);
+        assert!(!serde_json::to_string(&ex.terms).unwrap().contains("null"));
+    }
+
+    #[test]
+    fn a_constant_radius_makes_radial_a_second_scale() {
+        // The textured frame with ρ² = 0.5 at every usable pixel (the frame's radial coordinate
+        // constant over what is compared): (1 + k ρ²) is one number for the whole frame, the
+        // scale again. Truth: a pure 5 % bias. Models with `radial` are not identifiable, the
+        // others are, and the BIC picks M0 among them.
+        let (h, w) = (120usize, 180usize);
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let noise = Normal::new(0.0, 0.005).unwrap();
+        let ln_cos4 = Array2::from_shape_fn((h, w), |(y, x)| {
+            let (u, v) = ((x as f64 + 0.5 - w as f64 / 2.0) * 0.2, (y as f64 + 0.5 - h as f64 / 2.0) * 0.2);
+            4.0 * (u.hypot(v) / 24.0).atan().cos().ln()
+        });
+        let rho2 = Array2::from_elem((h, w), 0.5);
+        let pred = Array3::from_shape_fn((h, w, 3), |(y, x, c)| (0.15 + 0.5 * (1.0 - y as f64 / h as f64) + 0.1 * (x as f64 / 9.0).sin()) * [0.9, 1.0, 1.1][c]);
+        let raw = pred.mapv(|p| 1.05 * p * (1.0 + noise.sample(&mut rng)));
+        let usable = Array2::from_elem((h, w), true);
+        let obs = tile_observations(pred.view(), raw.view(), usable.view(), ln_cos4.view(), rho2.view(), 8).unwrap();
+        let sel = select_model(&obs).unwrap();
+        for m in Model::candidates() {
+            let f = sel.fits.iter().find(|f| f.model == m).unwrap();
+            assert_eq!(f.not_identifiable.is_some(), m.has(Term::Radial), "{}: {:?}", m.name(), f.not_identifiable);
+        }
+        let n = excluded(&sel, Model::of(&[Term::Scale, Term::Radial]));
+        assert_eq!(n.terms, vec![Term::Scale, Term::Radial]);
+        assert!(n.reason.contains("ρ² spans only 0.5000…0.5000"), "{}", n.reason);
+        assert_eq!(sel.selected().model.name(), "M0");
+        // ln 1.05 within 3 SE (0.5 % noise per pixel).
+        assert!((sel.selected().params[P_LN_A] - 1.05f64.ln()).abs() < 3.0 * sel.selected().se[P_LN_A].unwrap());
+    }
+
+    #[test]
+    fn the_textured_frames_models_are_all_identifiable() {
+        // The smooth textured scene of the tests above identifies every candidate: the bound
+        // does not exclude models a real frame can tell apart.
+        let mut t = [0.0; N_PARAMS];
+        t[P_RADIAL] = 0.15;
+        let sel = select_model(&frame(t, 4)).unwrap();
+        for f in &sel.fits {
+            assert!(f.not_identifiable.is_none(), "{}: {:?}", f.model.name(), f.not_identifiable);
+            eprintln!("{} κ = {:?}", f.model.name(), f.condition);
+        }
+    }
+
+    #[test]
+    fn jacobi_eigenvalues_match_the_analytic_ones() {
+        // [[2, 1], [1, 2]]: eigenvalues 1 and 3, eigenvectors (1, ∓1)/√2.
+        let (v, e) = symmetric_eigen(&[vec![2.0, 1.0], vec![1.0, 2.0]]);
+        let mut sorted = v.clone();
+        sorted.sort_by(f64::total_cmp);
+        assert!((sorted[0] - 1.0).abs() < 1e-14 && (sorted[1] - 3.0).abs() < 1e-14, "{v:?}");
+        let i = if v[0] < v[1] { 0 } else { 1 };
+        assert!((e[0][i].abs() - 0.5f64.sqrt()).abs() < 1e-14 && (e[0][i] + e[1][i]).abs() < 1e-14);
+        // The 3×3 second-difference matrix tridiag(−1, 2, −1): 2 − 2 cos(kπ/4), k = 1, 2, 3.
+        let a = vec![vec![2.0, -1.0, 0.0], vec![-1.0, 2.0, -1.0], vec![0.0, -1.0, 2.0]];
+        let (mut v, _) = symmetric_eigen(&a);
+        v.sort_by(f64::total_cmp);
+        for (k, got) in v.iter().enumerate() {
+            let want = 2.0 - 2.0 * ((k + 1) as f64 * std::f64::consts::PI / 4.0).cos();
+            assert!((got - want).abs() < 1e-13, "{v:?}");
+        }
+    }
+
+    #[test]
+    fn collinear_columns_are_rank_deficient_and_named() {
+        // Normal matrix of two identical columns (scale and flare on a flat frame), exactly.
+        let jtj = vec![vec![4.0, 4.0], vec![4.0, 4.0]];
+        let o = TileObservation { y: 0.0, channel: 1, ln_cos4: 0.0, rho2: 0.0, var_ln_cos4: 0.0, cov_ln_cos4_rho2: 0.0, inv_mean_pred: 2.5, tile: (0, 0) };
+        let (cond, n) = identifiability(&jtj, &[P_LN_A, P_FLARE], &[o; 30]);
+        let n = n.unwrap();
+        assert_eq!((cond, n.condition), (None, None));
+        assert_eq!(n.terms, vec![Term::Scale, Term::Flare]);
+        assert!(n.reason.starts_with("scale and flare indistinguishable on this frame") && n.reason.contains("rank-deficient"), "{}", n.reason);
+        // Correlation 1 − 1e-8 between the scaled columns: κ = (1 + r)/(1 − r) ≈ 2e8 > 1e6.
+        let r = 1.0 - 1e-8;
+        let (cond, n) = identifiability(&[vec![1.0, r], vec![r, 1.0]], &[P_LN_A, P_RADIAL], &[o; 30]);
+        assert!((cond.unwrap() / ((1.0 + r) / (1.0 - r)) - 1.0).abs() < 1e-6, "{cond:?}");
+        assert!(n.unwrap().reason.contains("exceeds the bound 1e6"));
+        // Correlation 0.99: κ = 199, identifiable.
+        let (cond, n) = identifiability(&[vec![1.0, 0.99], vec![0.99, 1.0]], &[P_LN_A, P_RADIAL], &[o; 30]);
+        assert!(n.is_none() && (cond.unwrap() - 199.0).abs() < 1e-9, "{cond:?}");
     }
 }
