@@ -38,6 +38,25 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "== reference data missing (tests that need it will skip):"
   printf '  %s\n' "${missing[@]}"
 fi
+# The lensfun database (Debian's liblensfun-data-v1, CC BY-SA 3.0) for src/lens, its tests and
+# scripts/crosscheck_lensfun.py. Installed with apt-get when missing (as test_browser.sh installs
+# chromium); under CI=true a database that is still missing fails the run here.
+LENSFUN_DB="${LUXCHECK_LENSFUN_DB:-/usr/share/lensfun/version_1}"
+if ! compgen -G "$LENSFUN_DB/*.xml" >/dev/null && command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+  echo "== installing the lensfun database (apt-get install liblensfun-data-v1)"
+  log="$(mktemp)"
+  if ! { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends liblensfun-data-v1; } >"$log" 2>&1; then
+    tail -5 "$log"
+  fi
+  rm -f "$log"
+fi
+if ! compgen -G "$LENSFUN_DB/*.xml" >/dev/null; then
+  if [ "${CI:-}" = "true" ]; then
+    echo "FAILED: CI=true and the lensfun database is missing ($LENSFUN_DB/*.xml): apt-get install liblensfun-data-v1, or set LUXCHECK_LENSFUN_DB" >&2
+    exit 1
+  fi
+  echo "== lensfun database missing ($LENSFUN_DB/*.xml): the lens tests that need it will skip"
+fi
 SKIP_LOG="$(pwd)/target/skipped-tests.log"
 export LUXCHECK_SKIP_LOG="$SKIP_LOG"
 mkdir -p target

@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod harness;
 pub mod image;
 pub mod journal;
+pub mod lens;
 pub mod manifest;
 pub mod merge;
 pub mod photometry;

@@ -61,7 +61,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::image::Image;
 
+mod distortion;
 mod render;
+pub use distortion::{FrameDistortion, NormalisedFrame, RadialModel};
 pub use render::{adaptive_supersampling, frame_pixel_pitch};
 
 /// Errors in camera descriptions; each names the field and what was expected.
@@ -450,6 +452,23 @@ pub fn render_view(equirect: &Image, camera: &CameraModel) -> (Image, Array2<boo
 /// value is the mean of its sub-samples that have one (the centre sample if none does).
 /// Invalid pixels are 0. An empty panorama gives an all-zero, all-invalid view.
 pub fn render_view_supersampled(equirect: &Image, camera: &CameraModel, n: usize) -> (Image, Array2<bool>) {
+    render_view_distorted(equirect, camera, None, n)
+}
+
+/// [`render_view_supersampled`] through a real lens: with `distortion`, the ray of frame pixel
+/// (x, y) is the ideal projection's ray at the undistorted position
+/// [`FrameDistortion::undistort`]`(x, y)`, so straight lines of the scene bend as the lens bends
+/// them (lensfun's models map undistorted to distorted coordinates; the ideal projection uses
+/// the nominal focal length, as lensfun's `GetRealFocalLength` does when a profile has no
+/// `<real-focal-length>`, see [`FrameDistortion`]). A sample whose undistorted position does not
+/// exist (the model folds over) has no direction, like a point outside a fisheye's circle.
+/// `None` renders exactly as [`render_view_supersampled`].
+pub fn render_view_distorted(
+    equirect: &Image,
+    camera: &CameraModel,
+    distortion: Option<&FrameDistortion>,
+    n: usize,
+) -> (Image, Array2<bool>) {
     let n = n.max(1);
     let (ph, pw, _) = equirect.pixels.dim();
     let mut pixels = Array3::<f32>::zeros((camera.height, camera.width, 3));
@@ -458,6 +477,10 @@ pub fn render_view_supersampled(equirect: &Image, camera: &CameraModel, n: usize
         let contiguous = equirect.pixels.as_standard_layout();
         let pano = render::Equirect::new(contiguous.as_slice().expect("standard layout is contiguous"), ph, pw);
         let rays = render::Rays::new(camera);
+        let ray = |x: f64, y: f64| match distortion {
+            None => rays.world(x, y),
+            Some(d) => d.undistort(x, y).and_then(|(xu, yu)| rays.world(xu, yu)),
+        };
         // Sub-pixel midpoints, the same for every pixel.
         let offsets: Vec<f64> = (0..n).map(|b| (b as f64 + 0.5) / n as f64).collect();
         let width = camera.width;
@@ -469,7 +492,7 @@ pub fn render_view_supersampled(equirect: &Image, camera: &CameraModel, n: usize
             .enumerate()
             .for_each(|(j, (row, row_valid))| {
                 for i in 0..width {
-                    let Some(centre) = rays.world(i as f64 + 0.5, j as f64 + 0.5) else {
+                    let Some(centre) = ray(i as f64 + 0.5, j as f64 + 0.5) else {
                         continue;
                     };
                     let mut acc = [0.0f64; 3];
@@ -480,7 +503,7 @@ pub fn render_view_supersampled(equirect: &Image, camera: &CameraModel, n: usize
                     } else {
                         for &oy in &offsets {
                             for &ox in &offsets {
-                                if let Some(d) = rays.world(i as f64 + ox, j as f64 + oy) {
+                                if let Some(d) = ray(i as f64 + ox, j as f64 + oy) {
                                     let s = pano.sample(d);
                                     for c in 0..3 {
                                         acc[c] += s[c];
@@ -511,6 +534,9 @@ pub fn render_view_supersampled(equirect: &Image, camera: &CameraModel, n: usize
     attrs.insert("luxcheck:pitch_deg".into(), camera.view.pitch_deg.to_string());
     attrs.insert("luxcheck:roll_deg".into(), camera.view.roll_deg.to_string());
     attrs.insert("luxcheck:supersampling".into(), n.to_string());
+    if let Some(d) = distortion {
+        attrs.insert("luxcheck:distortion_model".into(), d.model.name().into());
+    }
     (image, valid)
 }
 

@@ -178,6 +178,10 @@ pub struct ViewSpec {
 #[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LensSpec {
+    /// The lens model as EXIF lens-model tags write it (e.g. `"Nikon AF-S DX Nikkor 18-55mm
+    /// f/3.5-5.6G VR"`), to look up its lensfun profile (default: the frame's EXIF lens model).
+    #[serde(default)]
+    pub model: Option<String>,
     /// `rectilinear` (default), `equidistant` or `equisolid`.
     #[serde(default)]
     pub projection: Option<String>,
@@ -432,6 +436,9 @@ fn validate(path: &Path, folder: &Path, key: &str, spec: &mut CaptureSpec) -> Re
             return Err(err(format!("{fk}.view.pitch_deg"), "an elevation in [-90°, 90°]").found(frame.view.pitch_deg.to_string()));
         }
         let lens = &frame.lens;
+        if lens.model.as_deref().is_some_and(|m| m.trim().is_empty()) {
+            return Err(err(format!("{fk}.lens.model"), "a lens model name (as EXIF writes it), not an empty string"));
+        }
         if let Some(p) = &lens.projection {
             if !LensSpec::PROJECTIONS.contains(&p.as_str()) {
                 return Err(err(format!("{fk}.lens.projection"), "`rectilinear`, `equidistant` or `equisolid`").found(p.clone()));
