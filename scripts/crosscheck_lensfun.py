@@ -107,12 +107,12 @@ def pick_lenses(db) -> list:
                 return
 
     def dist_models(l):
-        return {int(c.model) for c in l.calib_distortion}
+        return {c.model.name for c in l.calib_distortion}
 
     def vig(l):
         return l.calib_vignetting
 
-    PT, P3, P5 = int(lensfunpy.DistortionModel.PTLENS), int(lensfunpy.DistortionModel.POLY3), int(lensfunpy.DistortionModel.POLY5)
+    PT, P3, P5 = "PTLENS", "POLY3", "POLY5"
     add(lambda l: PT in dist_models(l) and len(l.calib_distortion) >= 4 and len({c.aperture for c in vig(l)}) >= 4
         and len({c.focal for c in vig(l)}) >= 3 and len({c.distance for c in vig(l)}) >= 2, "ptlens zoom, vignetting in f, N and d")
     add(lambda l: P3 in dist_models(l) and len(l.calib_distortion) >= 3 and len(vig(l)) >= 4, "poly3 zoom with vignetting")
@@ -146,7 +146,8 @@ def settings_for(lens) -> list:
             out.append(((dist_f[1] + dist_f[2]) / 2, 8.0, 3.0))  # with neighbours on both sides
     elif dist_f:
         out.append((dist_f[0], 4.0, 5.0))
-    return out
+    # lensfunpy reports the file's values as float32 (6.2 → 6.19999981); pass the decimal ones.
+    return [tuple(float(f"{v:.6g}") for v in t) for t in out]
 
 
 def grid(w: int, h: int, step: int):
@@ -170,8 +171,58 @@ def lensfun_distortion(lens, crop, w, h, f, n, d):
     return mod.apply_geometry_distortion()
 
 
+def write_exr(path: Path, rgb) -> None:
+    import OpenEXR
+
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(header, {"RGB": np.ascontiguousarray(rgb, dtype=np.float32)}) as f:
+        f.write(str(path))
+
+
+def make_capture(db, out: Path, width: int = 120, height: int = 80) -> None:
+    """A frame seen through a real lens, made with lensfun's C library (not luxcheck):
+    ``clean.exr`` (a smooth synthetic frame), ``vignetted.exr`` (clean × lensfun's pa factor,
+    ``apply_color_modification`` with ``reverse=True`` on float32), ``frame.exr`` (vignetted,
+    then distorted: each pixel samples the vignetted frame bilinearly at lensfun's undistorted
+    position, ``apply_geometry_distortion`` with ``reverse=True``) and ``lens.json`` (the lens,
+    its EXIF model, the camera crop and the settings)."""
+    from scipy.ndimage import map_coordinates
+
+    # A DX zoom with a vignetting profile (the strongest falloff at its widest setting).
+    cands = [l for l in sorted(db.lenses, key=lambda l: (l.maker, l.model))
+             if l.maker == "Nikon" and "18-55mm" in l.model and l.calib_vignetting and l.calib_distortion]
+    lens = cands[0] if cands else pick_lenses(db)[0][0]
+    vig = sorted(lens.calib_vignetting, key=lambda c: (c.focal, c.aperture, c.distance))
+    c = vig[0]  # the widest focal length at its widest calibrated aperture: the strongest falloff
+    focal, aperture, distance, crop = (float(f"{v:.6g}") for v in (c.focal, c.aperture, c.distance, lens.crop_factor))
+    yy, xx = np.mgrid[0:height, 0:width].astype(np.float64)
+    base = 0.4 + 0.1 * np.sin(xx / 17.0) * np.cos(yy / 23.0)
+    clean = np.stack([base, base * 0.9, base * 1.1], axis=-1).astype(np.float32)
+    vignetted = clean.copy()
+    mod = lensfunpy.Modifier(lens, crop, width, height)
+    mod.initialize(focal, aperture, distance, scale=1.0, pixel_format=np.float32, flags=lensfunpy.ModifyFlags.VIGNETTING, reverse=True)
+    assert mod.apply_color_modification(vignetted), "lens has no vignetting profile at these settings"
+    mod = lensfunpy.Modifier(lens, crop, width, height)
+    mod.initialize(focal, aperture, distance, scale=1.0, flags=lensfunpy.ModifyFlags.DISTORTION, reverse=True)
+    coords = mod.apply_geometry_distortion()
+    frame = np.stack([map_coordinates(vignetted[:, :, ch], [coords[:, :, 1], coords[:, :, 0]], order=1, mode="nearest")
+                      for ch in range(3)], axis=-1)
+    out.mkdir(parents=True, exist_ok=True)
+    write_exr(out / "clean.exr", clean)
+    write_exr(out / "vignetted.exr", vignetted)
+    write_exr(out / "frame.exr", frame)
+    (out / "lens.json").write_text(json.dumps({
+        "made_by": "scripts/crosscheck_lensfun.py --make-capture (lensfunpy %s, lensfun %s)" % (lensfunpy.__version__, ".".join(map(str, lensfunpy.lensfun_version[:3]))),
+        "lens_maker": lens.maker, "lens_model": lens.model, "lens_crop_factor": crop,
+        "camera_crop": crop, "width": width, "height": height,
+        "focal_length_mm": focal, "f_number": aperture, "focus_distance_m": distance,
+    }, indent=1) + "\n")
+    print(f"wrote {out}: {lens.maker} {lens.model} at {focal} mm f/{aperture} {distance} m, {width}x{height}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--make-capture", metavar="DIR", help="write the lens-profiled synthetic frames to DIR and exit")
     ap.add_argument("--luxcheck", help="luxcheck binary (unused: the library is called through examples/lens_eval)")
     ap.add_argument("--build", action="store_true", help="rebuild examples/lens_eval even if it exists")
     ap.add_argument("--step", type=int, default=7, help="grid spacing in pixels (default 7)")
@@ -184,6 +235,9 @@ def main() -> int:
         skip_or_fail(f"no lensfun database at {folder} (apt-get install liblensfun-data-v1, or set LUXCHECK_LENSFUN_DB)")
     t0 = time.time()
     db = lensfunpy.Database(paths=files, load_common=False, load_bundled=False)
+    if args.make_capture:
+        make_capture(db, Path(args.make_capture))
+        return 0
     exe = lens_eval_binary(args.build)
     rows = []
     failed = False
