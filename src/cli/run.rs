@@ -53,6 +53,11 @@ pub struct Args {
     /// Monte Carlo samples of the uncertainty budget (seeded by `--seed`).
     #[arg(long, default_value_t = crate::results::parameters::DEFAULT_MC_SAMPLES)]
     pub mc_samples: usize,
+    /// The lensfun database folder for camera crop factors and lens profiles (default
+    /// `$LUXCHECK_LENSFUN_DB`, else lensfun's standard folders, e.g. Debian's
+    /// /usr/share/lensfun/version_1).
+    #[arg(long, value_name = "DIR")]
+    pub lensfun_db: Option<PathBuf>,
     /// Also write the JUnit XML to FILE (the run folder always has `junit.xml`).
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
@@ -64,6 +69,10 @@ fn parse_tier(s: &str) -> Result<Tier, String> {
 
 /// Runs `luxcheck run`.
 pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
+    if let Some(dir) = &args.lensfun_db {
+        // Read once by crate::lens::shared_database, before any worker thread starts.
+        std::env::set_var(crate::lens::ENV_LENSFUN_DB, dir);
+    }
     let shard = resolve_shard(args.shard, args.shard_count, &|k| std::env::var(k).ok())?;
     let inputs = if args.inputs.is_empty() { vec![crate::run::default_dataset()?] } else { args.inputs.clone() };
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("reports").join(format!("run-{}", chrono::Utc::now().format("%Y%m%dT%H%M%SZ"))));
@@ -74,6 +83,7 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
         explain: !args.no_explain,
         mc_samples: args.mc_samples,
         plots: !args.no_plots,
+        lensfun_db: args.lensfun_db.clone(),
     };
     let request = RunRequest { inputs, output, parameters, shard, resume: args.resume, junit: args.junit.clone(), quiet: global.quiet };
     let outcome = crate::run::run(&request)?;

@@ -8,9 +8,9 @@ use rayon::prelude::*;
 
 use super::sink::FrameSink;
 use super::stages::check_frame;
-use super::thresholds as th;
 use super::timing::Stages;
-use crate::compare::{self, flags, Flag};
+use crate::compare::flags::{self, thresholds as th};
+use crate::compare::{self, Flag};
 use crate::image::{read_image, Image};
 use crate::manifest::Capture;
 use crate::photometry::exposure::ExposureConvention;

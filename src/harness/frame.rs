@@ -33,6 +33,10 @@ pub struct LoadedFrame {
     pub white_level_suspect: Option<crate::compare::Flag>,
     /// Where the white level came from, for the row's `sources` (None: the file's, unremarkable).
     pub white_level_source: Option<String>,
+    /// EXIF camera make and model, and lens model (for the lensfun look-up, [`crate::lens`]).
+    pub camera_make: Option<String>,
+    pub camera_model: Option<String>,
+    pub lens_model: Option<String>,
     /// Decoder warnings.
     pub warnings: Vec<String>,
 }
@@ -74,6 +78,9 @@ pub fn load_frame(path: &Path, white_level: crate::raw::WhiteLevelChoice) -> Res
         white_level: Some(dev.white_level.level as f64),
         white_level_suspect,
         white_level_source,
+        camera_make: m.make.clone(),
+        camera_model: m.model.clone(),
+        lens_model: m.lens.clone(),
         warnings,
     })
 }

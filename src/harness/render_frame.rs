@@ -124,6 +124,9 @@ pub fn load_render(frame: &FrameSpec, capture_colourspace: Colourspace, manifest
         white_level: None,
         white_level_suspect: None,
         white_level_source: None,
+        camera_make: None,
+        camera_model: None,
+        lens_model: None,
         warnings: Vec::new(),
     };
     Ok((loaded, info))

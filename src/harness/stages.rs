@@ -13,11 +13,10 @@ use super::setup::{setup_frame, FrameSetup};
 use super::sink::{FrameImages, FrameSink};
 use super::timing::Stages;
 use super::{load_frame, LoadedFrame, RenderInfo};
-use super::thresholds as th;
-use crate::compare::flags;
+use crate::compare::flags::{self, thresholds as th};
 use crate::compare::{self, Flag, Metrics, Tier, UnclippedEvidence};
 use crate::explain::{Explanation, Selection};
-use crate::geometry::{adaptive_supersampling, render_view_supersampled};
+use crate::geometry::{adaptive_supersampling, render_view_distorted};
 use crate::image::Image;
 use crate::manifest::{Capture, FrameSpec};
 use crate::photometry::IlluminanceMethod;
@@ -142,7 +141,14 @@ fn frame_inputs(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameS
     // One render per frame: the methods differ only by the calibration scale.
     let samples = adaptive_supersampling(&setup.camera, pano.image.pixels.dim().0, RENDER_SUPERSAMPLING);
     let (view, valid) = stages.time(&format!("render_view_{index}"), || {
-        let (view, valid) = render_view_supersampled(&pano.image, &setup.camera, samples);
+        let profile = setup.profile.as_ref();
+        let (mut view, valid) = render_view_distorted(&pano.image, &setup.camera, profile.and_then(|p| p.distortion.as_ref()), samples);
+        // A profiled lens darkens the frame off axis before the sensor clips it.
+        if let Some(factor) = profile.and_then(|p| p.vignetting.as_ref()) {
+            for ((y, x, _), v) in view.pixels.indexed_iter_mut() {
+                *v = (f64::from(*v) * factor[(y, x)]) as f32;
+            }
+        }
         (view, erode(&valid))
     });
     let gain = setup.exposure.luminance_gain() * 2f64.powf(-frame.nd_stops);
@@ -152,7 +158,11 @@ fn frame_inputs(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameS
         setup.sources.push(info.camera_source.clone());
     }
     let mut flags: Vec<Flag> = pano.flags.clone();
-    flags.extend(flags::lens_defaults_used(frame.lens.transmission, frame.lens.vignetting, frame.lens.off_axis_deg));
+    // A factor given in the manifest or replaced by a lens profile is not a default.
+    let [t, fv, theta] = setup.lens_defaults;
+    let lens = &setup.exposure.lens;
+    let given = |default: bool, value: f64| (!default).then_some(value);
+    flags.extend(flags::lens_defaults_used(given(t, lens.transmission), given(fv, lens.vignetting), given(theta, lens.off_axis_deg)));
     flags.extend(flags::exif_missing(&setup.exif_missing));
     flags.extend(flags::white_level_guessed(loaded.white_level_guessed, loaded.white_level));
     flags.extend(loaded.white_level_suspect.clone());
@@ -207,7 +217,7 @@ fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComp
         meter_bound: capture.spec.meter_class.map(|c| c.bound()),
         exposure_time: inputs.setup.exposure.exposure_time,
         f_number: inputs.setup.exposure.f_number,
-        lens_defaults: [frame.lens.transmission.is_none(), frame.lens.vignetting.is_none(), frame.lens.off_axis_deg.is_none()],
+        lens_defaults: inputs.setup.lens_defaults,
         white_level_guessed: raw.white_level_guessed,
         hdri_plateau_share: pano.plateau_share,
         bootstrap_ci: Some((metrics.ci_low, metrics.ci_high)),
@@ -276,6 +286,7 @@ fn settings_row(base: &ResultRow, method: IlluminanceMethod, setup: &FrameSetup)
     row.iso = Some(setup.exposure.iso);
     row.q = Some(setup.exposure.q());
     row.sources = (!setup.sources.is_empty()).then(|| setup.sources.join("; "));
+    row.lens_profile_used = setup.profile.as_ref().map(|p| p.name.clone());
     row
 }
 

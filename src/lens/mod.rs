@@ -300,6 +300,14 @@ fn xml_files(dir: &Path) -> Result<Vec<PathBuf>, LensError> {
     Ok(files)
 }
 
+/// The database a run looks lenses up in: loaded once per process from [`Database::locate`]`(None)`
+/// (so `$LUXCHECK_LENSFUN_DB`, then lensfun's standard folders; `luxcheck run --lensfun-db DIR`
+/// sets the variable before the run starts), or why there is none.
+pub fn shared_database() -> Result<&'static Database, &'static LensError> {
+    static SHARED: std::sync::OnceLock<Result<Database, LensError>> = std::sync::OnceLock::new();
+    SHARED.get_or_init(|| Database::open(None)).as_ref()
+}
+
 impl Database {
     /// The database folder to read: `explicit` (the `--lensfun-db DIR` argument) if given,
     /// else `$LUXCHECK_LENSFUN_DB` if set, else the first of [`standard_folders`] that holds

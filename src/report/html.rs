@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::format::{self, ratio};
-use super::markdown::ALL_FLAGS;
+use crate::compare::FlagKind;
 use super::verdicts::{capture_verdicts, explanation, row_label, worst_first, CaptureVerdict};
 use super::{ReportError, ResultRow, RunSummary};
 use crate::photometry::exposure::SATURATION_SPEED_CONSTANT;
@@ -298,7 +298,7 @@ pub fn row_block<'r>(h: &mut String, r: &'r ResultRow, plots: &PlotDirs<'_>, sho
 /// What every flag means.
 pub fn flag_glossary(h: &mut String) {
     h.push_str("<section><h2>What the flags mean</h2>");
-    for kind in ALL_FLAGS {
+    for kind in FlagKind::ALL {
         let _ = write!(h, "<div class=\"flag\"><b>{}</b>: {}</div>", kind.name(), escape(kind.explanation()));
     }
     h.push_str("</section>");

@@ -89,7 +89,7 @@ pub fn summary_markdown(summary: &RunSummary) -> String {
         if !explanations.is_empty() {
             m.push_str("\n## What these flags mean\n\n");
             // In the order of the flag list, not of appearance.
-            for kind in ALL_FLAGS {
+            for kind in FlagKind::ALL {
                 if let Some((name, text)) = explanations.iter().find(|(n, _)| *n == kind.name()) {
                     let _ = writeln!(m, "- `{name}`: {text}");
                 }
@@ -99,20 +99,6 @@ pub fn summary_markdown(summary: &RunSummary) -> String {
     m
 }
 
-/// Every flag, in the README's order.
-pub const ALL_FLAGS: [FlagKind; 11] = [
-    FlagKind::SunUnresolved,
-    FlagKind::ClippedHdri,
-    FlagKind::NdFlatField,
-    FlagKind::MeterPrecision,
-    FlagKind::LensDefaultsUsed,
-    FlagKind::ExifMissing,
-    FlagKind::WhiteLevelGuessed,
-    FlagKind::WhiteLevelSuspect,
-    FlagKind::Misaligned,
-    FlagKind::WithinUncertainty,
-    FlagKind::RenderClipped,
-];
 
 #[cfg(test)]
 mod tests {

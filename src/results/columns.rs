@@ -156,6 +156,7 @@ pub const COLUMNS: &[Column] = &[
     column!("flags", "", Text, |r| Cell::Text(Some(r.flag_names()))),
     column!("seconds", "s", Ignored, |r| Cell::Float(Some(r.seconds))),
     column!("sources", "", Text, |r| text(&r.sources)),
+    column!("lens_profile_used", "", Text, |r| text(&r.lens_profile_used)),
     column!("manifest", "", Ignored, |r| Cell::Text(Some(r.manifest.clone()))),
     column!("error", "", Text, |r| text(&r.error)),
     column!("model", "", Text, |r| Cell::Text(explained(r, |e| e.model.clone()))),

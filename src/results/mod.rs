@@ -63,6 +63,10 @@ pub struct ResultRow {
     pub convention: Option<String>,
     /// Where each exposure setting and the sensor size came from.
     pub sources: Option<String>,
+    /// The lens whose lensfun profile (vignetting, distortion) the prediction used
+    /// ([`crate::lens`]); absent when none was found (`sources` says why).
+    #[serde(default)]
+    pub lens_profile_used: Option<String>,
     /// Σ min(pred, 1) / Σ min(raw, 1).
     #[serde(default, with = "crate::util::float_json::optional")]
     pub clipped_ratio: Option<f64>,

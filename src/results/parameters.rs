@@ -41,6 +41,8 @@ pub struct RunParameters {
     pub mc_samples: usize,
     /// Write per-frame plots.
     pub plots: bool,
+    /// The lensfun database folder given explicitly (`--lensfun-db`); recorded when given.
+    pub lensfun_db: Option<std::path::PathBuf>,
 }
 
 impl Default for RunParameters {
@@ -52,6 +54,7 @@ impl Default for RunParameters {
             explain: true,
             mc_samples: DEFAULT_MC_SAMPLES,
             plots: true,
+            lensfun_db: None,
         }
     }
 }
@@ -73,6 +76,9 @@ impl RunParameters {
         p.insert("explain".into(), serde_json::json!(self.explain));
         p.insert("mc_samples".into(), serde_json::json!(self.mc_samples));
         p.insert(PLOTS_KEY.into(), serde_json::json!(self.plots));
+        if let Some(dir) = &self.lensfun_db {
+            p.insert("lensfun_db".into(), serde_json::json!(dir.display().to_string()));
+        }
         if let Some((i, n)) = shard {
             p.insert(SHARD_KEY.into(), serde_json::json!(format!("{i}/{n}")));
         }
