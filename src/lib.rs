@@ -15,6 +15,7 @@ pub mod image;
 pub mod journal;
 pub mod manifest;
 pub mod merge;
+pub mod numeric;
 pub mod photometry;
 pub mod raw;
 pub mod report;

@@ -95,33 +95,9 @@ impl Fingerprint {
     }
 }
 
-/// FNV-1a, 64 bit (Fowler–Noll–Vo, IETF draft-eastlake-fnv): a stable change detector, not a
-/// cryptographic hash.
-pub struct Fnv64(u64);
-
-impl Fnv64 {
-    /// The FNV-1a offset basis.
-    pub fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-    /// Adds bytes.
-    pub fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= *b as u64;
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    /// The hash so far.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-impl Default for Fnv64 {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+/// FNV-1a 64, re-exported from [`crate::numeric`] for the callers that hash with the journal's
+/// fingerprints (`cli::batch::input_set_hash`).
+pub use crate::numeric::Fnv64;
 
 /// One finished capture (or one manifest entry that failed validation, with no fingerprint).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -110,12 +110,3 @@ fn fingerprint_changes_with_file_size_and_is_not_reusable_for_missing_files() {
     assert!(!missing.reusable_for(&missing.clone()));
     assert_ne!(a.manifest, Fingerprint::of(&m, &"other entry", &[raw]).manifest, "the entry is hashed");
 }
-
-#[test]
-fn fnv1a_matches_published_test_vectors() {
-    // Vectors from the FNV reference (draft-eastlake-fnv, test suite): "" and "a".
-    assert_eq!(Fnv64::new().finish(), 0xcbf29ce484222325);
-    let mut h = Fnv64::new();
-    h.write(b"a");
-    assert_eq!(h.finish(), 0xaf63dc4c8601ec8c);
-}

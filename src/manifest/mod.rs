@@ -152,12 +152,7 @@ fn walk(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
 /// Deterministic shard membership: capture ids hash (FNV-1a, 64 bit) to `hash % count == index`.
 /// Stable across runs and machines, and independent of which other captures exist.
 pub fn in_shard(capture_id: &str, index: usize, count: usize) -> bool {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in capture_id.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    (h % count as u64) as usize == index
+    (crate::numeric::Fnv64::hash(capture_id.as_bytes()) % count as u64) as usize == index
 }
 
 #[cfg(test)]
