@@ -151,8 +151,8 @@ impl<'de> serde::Deserialize<'de> for Colourspace {
     }
 }
 
-/// CIE xy → XYZ with Y = 1.
-fn xy_to_xyz([x, y]: [f64; 2]) -> [f64; 3] {
+/// CIE xy → XYZ with Y = 1 (CIE 15:2004 §7.3).
+pub fn xy_to_xyz([x, y]: [f64; 2]) -> [f64; 3] {
     [x / y, 1.0, (1.0 - x - y) / y]
 }
 
@@ -166,22 +166,14 @@ pub fn normalised_primary_matrix(primaries: [[f64; 2]; 3], whitepoint: [f64; 2])
         [columns[0][2], columns[1][2], columns[2][2]],
     ];
     let w = xy_to_xyz(whitepoint);
-    let inv = invert_3x3(p);
+    let inv = crate::numeric::invert(p);
     let s: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| inv[r][c] * w[c]).sum());
     std::array::from_fn(|r| std::array::from_fn(|c| p[r][c] * s[c]))
 }
 
-/// Inverse of a 3×3 matrix by cofactors (the matrices here are well conditioned).
-pub fn invert_3x3(m: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let cof = |r0: usize, r1: usize, c0: usize, c1: usize| m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0];
-    let det = m[0][0] * cof(1, 2, 1, 2) - m[0][1] * cof(1, 2, 0, 2) + m[0][2] * cof(1, 2, 0, 1);
-    let adj = [
-        [cof(1, 2, 1, 2), -cof(0, 2, 1, 2), cof(0, 1, 1, 2)],
-        [-cof(1, 2, 0, 2), cof(0, 2, 0, 2), -cof(0, 1, 0, 2)],
-        [cof(1, 2, 0, 1), -cof(0, 2, 0, 1), cof(0, 1, 0, 1)],
-    ];
-    adj.map(|row| row.map(|v| v / det))
-}
+/// Inverse of a 3×3 matrix: [`crate::numeric::invert`], under the name its callers in
+/// `harness::render_frame` and the tests use.
+pub use crate::numeric::invert as invert_3x3;
 
 #[cfg(test)]
 mod tests {

@@ -1,5 +1,5 @@
 //! Demosaicing of 2×2 Bayer CFA data into linear RGB, fused with the per-site
-//! normalisation `(v − black)/(white − black)` and an optional 3×3 colour matrix.
+//! normalisation `(v − black)/(white − black)` ([`Normaliser`]) and an optional 3×3 colour matrix.
 //! Pure computation (rayon over rows), no I/O.
 //!
 //! * [`superpixel`]: half size; each 2×2 quad gives one pixel R, (G₁ + G₂)/2, B — exact,
@@ -12,7 +12,7 @@
 use ndarray::{Array2, Array3, Axis};
 use rayon::prelude::*;
 
-use super::linearise::Matrix3;
+use super::linearise::{matvec, Matrix3, Normaliser};
 
 /// CFA samples and how to read them.
 #[derive(Debug, Clone, Copy)]
@@ -49,39 +49,11 @@ impl CfaFrame<'_> {
     }
 }
 
-/// `(v − black)/(white − black)` of every possible u16 sample at each of the four sites,
-/// computed with one true division each, so lookups are bit-identical to dividing (and
-/// several times faster than a division per sample).
-struct Normaliser {
-    tables: Vec<f64>,
-    white: f64,
-}
-
-impl Normaliser {
-    fn new(frame: &CfaFrame<'_>) -> Self {
-        let mut tables = Vec::with_capacity(4 << 16);
-        for s in 0..4 {
-            let (b, range) = (frame.black[s], frame.white - frame.black[s]);
-            tables.extend((0..=u16::MAX).map(|v| (v as f64 - b) / range));
-        }
-        Self {
-            tables,
-            white: frame.white,
-        }
-    }
-
-    /// Normalised value of sample `v` at site `s`, and whether it is saturated.
-    #[inline]
-    fn get(&self, s: usize, v: u16) -> (f64, bool) {
-        (self.tables[(s << 16) | v as usize], v as f64 >= self.white)
-    }
-}
-
 #[inline]
 fn to_output(rgb: [f64; 3], matrix: Option<&Matrix3>) -> [f32; 3] {
     match matrix {
         None => rgb.map(|v| v as f32),
-        Some(m) => std::array::from_fn(|r| (m[r][0] * rgb[0] + m[r][1] * rgb[1] + m[r][2] * rgb[2]) as f32),
+        Some(m) => matvec(m, rgb).map(|v| v as f32),
     }
 }
 
@@ -93,7 +65,7 @@ pub fn superpixel(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32
     let (h, w) = (frame.height / 2, frame.width / 2);
     let mut rgb = Array3::<f32>::zeros((h, w, 3));
     let mut saturated = Array2::<bool>::from_elem((h, w), false);
-    let norm = Normaliser::new(frame);
+    let norm = Normaliser::new(&frame.black, frame.white);
     rgb.axis_iter_mut(Axis(0))
         .into_par_iter()
         .zip(saturated.axis_iter_mut(Axis(0)).into_par_iter())
@@ -133,7 +105,7 @@ pub fn bilinear(frame: &CfaFrame<'_>, matrix: Option<&Matrix3>) -> (Array3<f32>,
     let (h, w) = (frame.height, frame.width);
     let mut rgb = Array3::<f32>::zeros((h, w, 3));
     let mut saturated = Array2::<bool>::from_elem((h, w), false);
-    let norm = Normaliser::new(frame);
+    let norm = Normaliser::new(&frame.black, frame.white);
     let normalised = |r: usize, c: usize| norm.get(CfaFrame::site(r, c), frame.sample(r, c));
     rgb.axis_iter_mut(Axis(0))
         .into_par_iter()

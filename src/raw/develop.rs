@@ -218,8 +218,7 @@ pub fn develop(path: &Path, opts: &DevelopOptions) -> Result<DevelopedFrame, Raw
     } else {
         [1.0; 3]
     };
-    let wb_diag: Matrix3 = [[wb[0], 0.0, 0.0], [0.0, wb[1], 0.0], [0.0, 0.0, wb[2]]];
-    let total = matmul(&camera_to_working, &wb_diag);
+    let total = matmul(&camera_to_working, &crate::numeric::diagonal(wb));
     let matrix = (total != IDENTITY).then_some(&total);
 
     let (pixels, saturated) = match sites {

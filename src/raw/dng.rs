@@ -17,7 +17,6 @@ use serde::Serialize;
 
 use super::exif::{ExifExposure, Rational};
 use super::RawError;
-use crate::photometry::colourspace::invert_3x3;
 use crate::photometry::Colourspace;
 
 /// A 2×2 Bayer colour filter pattern, named by its sites in reading order
@@ -144,7 +143,7 @@ impl DngFrame {
             black_level: [black_level; 4],
             active_area: None,
             white_level,
-            color_matrix1: invert_3x3(Colourspace::Srgb.normalised_primary_matrix()),
+            color_matrix1: crate::numeric::invert(Colourspace::Srgb.normalised_primary_matrix()),
             as_shot_neutral: [1.0, 1.0, 1.0],
             exposure: ExifExposure::default(),
             make: "luxcheck".to_string(),

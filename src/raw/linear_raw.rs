@@ -1,13 +1,13 @@
 //! LinearRaw DNGs (DNG 1.4 PhotometricInterpretation 34892): already-demosaiced camera RGB,
 //! three samples per pixel — Adobe DNG Converter's linear output, phone ProRAW files.
 //! Development is the CFA path without the demosaic: per-channel
-//! `(v − black_c)/(white − black_c)` (DNG 1.4 §5, after rawler has applied any
+//! `(v − black_c)/(white − black_c)` (the CFA path's [`Normaliser`]; DNG 1.4 §5, after rawler has applied any
 //! LinearizationTable), 1.0 = white level, then the same camera → working matrix.
 
 use ndarray::{Array2, Array3, Axis};
 use rayon::prelude::*;
 
-use super::linearise::Matrix3;
+use super::linearise::{matvec, Matrix3, Normaliser};
 
 /// Three-sample-per-pixel raw data and how to read it.
 #[derive(Debug, Clone, Copy)]
@@ -34,7 +34,7 @@ pub fn develop_linear(frame: &LinearFrame<'_>, matrix: Option<&Matrix3>) -> (Arr
     let (h, w) = (frame.height, frame.width);
     let mut rgb = Array3::<f32>::zeros((h, w, 3));
     let mut saturated = Array2::<bool>::from_elem((h, w), false);
-    let scale: [f64; 3] = std::array::from_fn(|c| frame.white - frame.black[c]);
+    let norm = Normaliser::new(&frame.black, frame.white);
     rgb.axis_iter_mut(Axis(0))
         .into_par_iter()
         .zip(saturated.axis_iter_mut(Axis(0)).into_par_iter())
@@ -44,11 +44,11 @@ pub fn develop_linear(frame: &LinearFrame<'_>, matrix: Option<&Matrix3>) -> (Arr
             let row = &frame.data[start..start + 3 * w];
             for x in 0..w {
                 let v = &row[3 * x..3 * x + 3];
-                let cam: [f64; 3] = std::array::from_fn(|c| (v[c] as f64 - frame.black[c]) / scale[c]);
-                sat_row[x] = v.iter().any(|&s| s as f64 >= frame.white);
-                let out: [f64; 3] = match matrix {
-                    None => cam,
-                    Some(m) => std::array::from_fn(|r| m[r][0] * cam[0] + m[r][1] * cam[1] + m[r][2] * cam[2]),
+                let [(r, sr), (g, sg), (b, sb)] = [0, 1, 2].map(|c| norm.get(c, v[c]));
+                sat_row[x] = sr || sg || sb;
+                let out = match matrix {
+                    None => [r, g, b],
+                    Some(m) => matvec(m, [r, g, b]),
                 };
                 for c in 0..3 {
                     out_row[[x, c]] = out[c] as f32;

@@ -12,14 +12,10 @@
 //!   normalised to sum 1 (so white-balanced camera white is working-space white), and the
 //!   camera → working matrix is its inverse.
 
-use crate::photometry::colourspace::{invert_3x3, normalised_primary_matrix};
+pub use crate::numeric::{matmul, matvec, Matrix3, IDENTITY};
+use crate::numeric::{diagonal, invert};
+use crate::photometry::colourspace::{normalised_primary_matrix, xy_to_xyz};
 use crate::photometry::Colourspace;
-
-/// A 3×3 matrix, row-major.
-pub type Matrix3 = [[f64; 3]; 3];
-
-/// The identity matrix.
-pub const IDENTITY: Matrix3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// A camera → working matrix closer than this (max abs entry) to the identity is taken
 /// as exactly the identity. A ColorMatrix that is the inverse of the working space's NPM
@@ -37,28 +33,14 @@ const BRADFORD: Matrix3 = [
 /// CIE 1931 2° D65 chromaticity (as colour-science spells it).
 const D65_XY: [f64; 2] = [0.3127, 0.3290];
 
-/// `a · b` for 3×3 matrices.
-pub fn matmul(a: &Matrix3, b: &Matrix3) -> Matrix3 {
-    std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| a[r][k] * b[k][c]).sum()))
-}
-
-/// `m · v`.
-pub fn matvec(m: &Matrix3, v: [f64; 3]) -> [f64; 3] {
-    std::array::from_fn(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
-}
-
-fn xy_to_xyz([x, y]: [f64; 2]) -> [f64; 3] {
-    [x / y, 1.0, (1.0 - x - y) / y]
-}
-
 /// Von Kries chromatic adaptation with the Bradford matrix from whitepoint `source` to
 /// `target` (CIE xy): `M⁻¹ · diag(M·W_t / M·W_s) · M` (colour-science
 /// `matrix_chromatic_adaptation_VonKries(..., transform="Bradford")`).
 pub fn bradford_adaptation(source: [f64; 2], target: [f64; 2]) -> Matrix3 {
     let s = matvec(&BRADFORD, xy_to_xyz(source));
     let t = matvec(&BRADFORD, xy_to_xyz(target));
-    let d: Matrix3 = std::array::from_fn(|r| std::array::from_fn(|c| if r == c { t[r] / s[r] } else { 0.0 }));
-    matmul(&invert_3x3(BRADFORD), &matmul(&d, &BRADFORD))
+    let d = diagonal(std::array::from_fn(|k| t[k] / s[k]));
+    matmul(&invert(BRADFORD), &matmul(&d, &BRADFORD))
 }
 
 /// Camera RGB (white-balanced) → linear `working` RGB from an XYZ(D65) → camera colour
@@ -66,9 +48,10 @@ pub fn bradford_adaptation(source: [f64; 2], target: [f64; 2]) -> Matrix3 {
 /// identity, the identity is returned exactly.
 ///
 /// ```
-/// use luxcheck::photometry::{colourspace::invert_3x3, Colourspace};
-/// use luxcheck::raw::linearise::{camera_to_working_matrix, IDENTITY};
-/// let cm = invert_3x3(Colourspace::Srgb.normalised_primary_matrix());
+/// use luxcheck::numeric::{invert, IDENTITY};
+/// use luxcheck::photometry::Colourspace;
+/// use luxcheck::raw::linearise::camera_to_working_matrix;
+/// let cm = invert(Colourspace::Srgb.normalised_primary_matrix());
 /// assert_eq!(camera_to_working_matrix(&cm, Colourspace::Srgb), IDENTITY);
 /// ```
 pub fn camera_to_working_matrix(xyz_to_camera: &Matrix3, working: Colourspace) -> Matrix3 {
@@ -85,7 +68,7 @@ pub fn camera_to_working_matrix(xyz_to_camera: &Matrix3, working: Colourspace) -
             row.iter_mut().for_each(|v| *v /= sum);
         }
     }
-    let m = invert_3x3(rgb_to_cam);
+    let m = invert(rgb_to_cam);
     let off_identity = (0..9)
         .map(|k| (m[k / 3][k % 3] - IDENTITY[k / 3][k % 3]).abs())
         .fold(0.0, f64::max);
@@ -100,6 +83,33 @@ pub fn camera_to_working_matrix(xyz_to_camera: &Matrix3, working: Colourspace) -
 #[inline]
 pub fn normalise(v: u16, black: f64, white: f64) -> f64 {
     (v as f64 - black) / (white - black)
+}
+
+/// The one raw normaliser of CFA and LinearRaw development: [`normalise`] of every possible
+/// u16 sample for each channel (the four CFA sites, or the three LinearRaw planes), each
+/// computed with one true division, so a lookup is bit-identical to dividing (and several
+/// times faster than a division per sample); a sample at or above the white level is
+/// saturated.
+pub struct Normaliser {
+    tables: Vec<f64>,
+    white: f64,
+}
+
+impl Normaliser {
+    /// Tables for channels with black levels `blacks` and the common white level `white`.
+    pub fn new(blacks: &[f64], white: f64) -> Self {
+        let mut tables = Vec::with_capacity(blacks.len() << 16);
+        for &b in blacks {
+            tables.extend((0..=u16::MAX).map(|v| normalise(v, b, white)));
+        }
+        Self { tables, white }
+    }
+
+    /// Normalised value of sample `v` of channel `c`, and whether it is saturated.
+    #[inline]
+    pub fn get(&self, c: usize, v: u16) -> (f64, bool) {
+        (self.tables[(c << 16) | v as usize], v as f64 >= self.white)
+    }
 }
 
 /// White-balance multipliers (R, G, B) normalised to green = 1 from a DNG AsShotNeutral
@@ -153,5 +163,16 @@ mod tests {
         assert_eq!(normalise(64, 64.0, 4000.0), 0.0);
         assert!(normalise(60, 64.0, 4000.0) < 0.0);
         assert_eq!(multipliers_from_neutral([0.5, 1.0, 0.25]), [2.0, 1.0, 4.0]);
+    }
+
+    #[test]
+    fn the_normaliser_table_equals_dividing_and_flags_the_white_level() {
+        // Exact: each table entry is the same single division as `normalise`.
+        let n = Normaliser::new(&[64.0, 100.5, 0.0], 4000.0);
+        for (c, b) in [64.0, 100.5, 0.0].into_iter().enumerate() {
+            for v in [0u16, 60, 64, 101, 2047, 3999, 4000, 65535] {
+                assert_eq!(n.get(c, v), (normalise(v, b, 4000.0), v >= 4000), "channel {c} sample {v}");
+            }
+        }
     }
 }
