@@ -3,9 +3,9 @@
 use ndarray::{ArrayView2, Zip};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
-use statrs::statistics::{Data, OrderStatistics};
 
 use super::CompareError;
+use crate::numeric::type8_quantiles;
 
 /// Accuracy tier of a clipped-luminance ratio r, by |r − 1|: A ≤ 5 %, B ≤ 10 %, C ≤ 25 %,
 /// else Fail. (Calibrated HDR luminance is typically good to 5–8 %; DIN 5032-7 meter classes
@@ -227,45 +227,6 @@ pub fn compare_frames_timed(
     }, bootstrap_seconds))
 }
 
-/// Sample quantiles of type 8 (Hyndman, R. J. & Fan, Y. (1996). *Sample quantiles in
-/// statistical packages*, The American Statistician 50(4), definition 8, median-unbiased):
-/// `h = (n + 1/3) τ + 1/3`, `Q(τ) = x₍⌊h⌋₎ + (h − ⌊h⌋)(x₍⌊h⌋+1₎ − x₍⌊h⌋₎)`, the minimum below
-/// the first order statistic and the maximum above the last — statrs `Data::quantile`'s
-/// definition and arithmetic, value for value, found by `select_nth_unstable` (one selection
-/// and one minimum per τ) instead of statrs' two quickselects. `data` is reordered; NaN for an
-/// empty slice or τ outside [0, 1].
-///
-/// ```
-/// use luxcheck::compare::metrics::type8_quantiles;
-/// let mut v: Vec<f64> = (1..=10).map(f64::from).collect();
-/// let [q25, p05, p95] = type8_quantiles(&mut v, [0.25, 0.05, 0.95]);
-/// assert!((q25 - 2.9166666666666665).abs() < 1e-12);
-/// assert_eq!((p05, p95), (1.0, 10.0));
-/// ```
-pub fn type8_quantiles<const K: usize>(data: &mut [f64], taus: [f64; K]) -> [f64; K] {
-    let n = data.len();
-    let min = |d: &[f64]| d.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = |d: &[f64]| d.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    taus.map(|tau| {
-        if !(0.0..=1.0).contains(&tau) || n == 0 {
-            return f64::NAN;
-        }
-        let h = (n as f64 + 1.0 / 3.0) * tau + 1.0 / 3.0;
-        let hf = h as i64;
-        if hf <= 0 || tau == 0.0 {
-            return min(data);
-        }
-        // statrs: `ulps_eq!(tau, 1.0)` (within f64::EPSILON or 4 ulps; below 1 that is 2 ε).
-        if hf >= n as i64 || 1.0 - tau <= 2.0 * f64::EPSILON {
-            return max(data);
-        }
-        let rank = hf as usize - 1;
-        let (_, &mut a, upper) = data.select_nth_unstable_by(rank, |x, y| x.total_cmp(y));
-        let b = min(upper);
-        a + (h - hf as f64) * (b - a)
-    })
-}
-
 /// Percentile 95 % CI of Σnum/Σden when tiles are resampled with replacement.
 fn bootstrap_ratio_ci(tile_num: &[f64], tile_den: &[f64], options: &CompareOptions) -> (f64, f64) {
     let used: Vec<(f64, f64)> = tile_num
@@ -278,7 +239,7 @@ fn bootstrap_ratio_ci(tile_num: &[f64], tile_den: &[f64], options: &CompareOptio
         return (f64::NAN, f64::NAN);
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(options.seed);
-    let ratios: Vec<f64> = (0..options.bootstrap_samples)
+    let mut ratios: Vec<f64> = (0..options.bootstrap_samples)
         .map(|_| {
             let (mut n, mut d) = (0.0, 0.0);
             for _ in 0..used.len() {
@@ -289,8 +250,8 @@ fn bootstrap_ratio_ci(tile_num: &[f64], tile_den: &[f64], options: &CompareOptio
             n / d
         })
         .collect();
-    let mut data = Data::new(ratios);
-    (data.quantile(0.025), data.quantile(0.975))
+    let [low, high] = type8_quantiles(&mut ratios, [0.025, 0.975]);
+    (low, high)
 }
 
 /// Per-pixel log2(pred / raw) where both are unclipped and above the noise floor, NaN elsewhere
@@ -386,39 +347,5 @@ mod tests {
         let o = CompareOptions::default();
         assert_eq!(compare_frames(z.view(), z.view(), none.view(), none.view(), none.view(), &o), Err(CompareError::NoValidPixels));
         assert_eq!(compare_frames(z.view(), z.view(), all.view(), none.view(), none.view(), &o), Err(CompareError::BlackRaw));
-    }
-
-    #[test]
-    fn type8_quantiles_equal_statrs_value_for_value() {
-        use rand::Rng;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for n in [1usize, 2, 3, 4, 5, 7, 10, 19, 20, 100, 1001, 50_000] {
-            for ties in [false, true] {
-                let v: Vec<f64> = (0..n)
-                    .map(|_| if ties { rng.gen_range(-3i32..4) as f64 * 0.25 } else { rng.gen::<f64>().ln() })
-                    .collect();
-                let taus = [0.5, 0.05, 0.95, 0.025, 0.975, 0.0, 1.0, 0.25, 0.999];
-                let mut mine = v.clone();
-                let got = type8_quantiles(&mut mine, taus);
-                let mut d = Data::new(v.clone());
-                for (tau, g) in taus.iter().zip(got) {
-                    let expected = d.quantile(*tau);
-                    assert_eq!(g, expected, "n {n} ties {ties} tau {tau}");
-                }
-            }
-        }
-        assert!(type8_quantiles(&mut [], [0.5])[0].is_nan());
-        assert!(type8_quantiles(&mut [1.0], [1.5])[0].is_nan());
-    }
-
-    #[test]
-    fn type8_quantile_matches_hyndman_fan() {
-        // Hyndman & Fan (1996) type 8 on 1..=10 at p = 0.05: h = (n + 1/3) p + 1/3 = 0.85
-        // → below the first order statistic → x(1) = 1; at p = 0.95: h = 10.15 → x(10) = 10;
-        // at p = 0.25: h = 2.9167 → 2 + 0.9167 = 2.9167.
-        let mut d = Data::new((1..=10).map(|v| v as f64).collect::<Vec<_>>());
-        assert!((d.quantile(0.25) - (2.0 + 0.25 * (10.0 + 1.0 / 3.0) + 1.0 / 3.0 - 2.0)).abs() < 1e-12);
-        assert_eq!(d.quantile(0.05), 1.0);
-        assert_eq!(d.quantile(0.95), 10.0);
     }
 }

@@ -135,20 +135,6 @@ fn variance(m: f64, a: f64, q: f64, opts: &MergeOptions) -> f64 {
     a * a * var_y / 3.0
 }
 
-/// Weighted median of `(value, weight)` pairs (lower median on ties).
-fn weighted_median(items: &mut [(f64, f64)]) -> f64 {
-    items.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let total: f64 = items.iter().map(|x| x.1).sum();
-    let mut acc = 0.0;
-    for &(v, w) in items.iter() {
-        acc += w;
-        if acc >= total / 2.0 {
-            return v;
-        }
-    }
-    items.last().map(|x| x.0).unwrap_or(0.0)
-}
-
 /// Pixels processed per inner chunk: the per-frame gather buffer (`CHUNK × frames × 48 B`,
 /// 86 KiB for 7 frames) stays in L2 between the gather and the per-pixel pass.
 const CHUNK: usize = 256;
@@ -162,7 +148,7 @@ fn total_order_key(v: f64) -> i64 {
 }
 
 /// Lower median (index `(c - 1) / 2` of the sorted values) of `values`, ordered by
-/// `f64::total_cmp`: what [`weighted_median`] returns with unit weights, without a sort
+/// `f64::total_cmp`: what [`weighted_median`](crate::numeric::weighted_median) returns with unit weights, without a sort
 /// allocation. Insertion sort on the keys: brackets have ≤ ~20 frames.
 #[inline]
 fn lower_median(values: &mut [f64]) -> f64 {
@@ -262,7 +248,9 @@ fn merge_pixel(fp: &[FramePixel], gains: &[f64], opts: &MergeOptions, estimates:
             items[c] = (d.estimate, 1.0 / variance(d.estimate, gains[j], d.quantisation_variance, opts));
             c += 1;
         }
-        (weighted_median(&mut items[..c]), 0.0)
+        let median = crate::numeric::weighted_median(&mut items[..c]);
+        // NaN weights: the largest estimate (the last after the sort); none: 0.
+        (median.unwrap_or_else(|| items[..c].last().map_or(0.0, |x| x.0)), 0.0)
     };
     let tol = opts.ghost_relative_tolerance * m0;
     let mut num = [0.0f64; 3];
@@ -313,7 +301,7 @@ mod tests {
                 .map(|_| if rng.gen_bool(0.3) { specials[rng.gen_range(0..specials.len())] } else { rng.gen_range(-2.0..2.0) })
                 .collect();
             let mut items: Vec<(f64, f64)> = values.iter().map(|&v| (v, 1.0)).collect();
-            let expected = weighted_median(&mut items);
+            let expected = crate::numeric::weighted_median(&mut items).unwrap();
             let got = lower_median(&mut values.clone());
             assert_eq!(got.to_bits(), expected.to_bits(), "{values:?}");
         }
