@@ -156,10 +156,11 @@ fn parse_view(s: &str) -> anyhow::Result<View> {
 }
 
 /// Parses `0.004`, `1/250` or `2` into an exact rational (numerator, denominator) for the
-/// DNG's EXIF ([`super::expose::parse_exposure_time_parts`] parses; integer fractions stay
-/// exact, other times become microseconds).
+/// DNG's EXIF ([`crate::util::parse::parse_exposure_time_fraction`] parses; integer fractions
+/// stay exact, other times become microseconds).
 fn parse_exposure_time(s: &str) -> anyhow::Result<(u32, u32)> {
-    let (n, d) = super::expose::parse_exposure_time_parts(s).map_err(|e| anyhow::anyhow!("--exposure-time `{s}`: {e}"))?;
+    let f = crate::util::parse::parse_exposure_time_fraction(s).map_err(|e| anyhow::anyhow!("--exposure-time `{s}`: {e}"))?;
+    let (n, d) = (f.numerator, f.denominator);
     let whole = |v: f64| v.fract() == 0.0 && v >= 1.0 && v <= f64::from(u32::MAX);
     if s.contains('/') && whole(n) && whole(d) {
         return Ok((n as u32, d as u32));

@@ -180,13 +180,8 @@ fn convert_colourspace(rgb: &mut Array3<f64>, from: Colourspace, to: Colourspace
 /// A render must be a float file: OpenEXR, Radiance .hdr or a 32-bit IEEE-float TIFF
 /// (an 8/16-bit file is display-referred or quantised, not a renderer's linear output).
 fn require_float_file(path: &Path) -> Result<(), String> {
-    let mut magic = [0u8; 16];
-    let n = {
-        use std::io::Read;
-        let mut f = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
-        f.read(&mut magic).map_err(|e| format!("cannot read: {e}"))?
-    };
-    match ImageFormat::from_magic(&magic[..n]) {
+    let format = crate::image::sniff_file(path).map_err(|e| format!("cannot open: {e}"))?;
+    match format.and_then(|f| f.image_format()) {
         Some(ImageFormat::OpenExr) | Some(ImageFormat::Radiance) => Ok(()),
         Some(ImageFormat::Tiff) => {
             let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;

@@ -6,11 +6,10 @@
 //! row 0 at the top; single-channel (Y) files are expanded to R = G = B = Y, which keeps
 //! luminance unchanged because every colourspace's weights sum to 1.
 //!
-//! Formats are recognised by their magic bytes, never by the file name. Every error
-//! names the file.
+//! Formats are recognised by their magic bytes, never by the file name ([`sniff`], which
+//! also tells camera raws in TIFF containers apart). Every error names the file.
 
 use std::collections::BTreeMap;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use ndarray::Array3;
@@ -20,6 +19,9 @@ use crate::photometry::Colourspace;
 pub mod exr;
 pub mod hdr;
 pub mod ldr;
+pub mod sniff;
+
+pub use sniff::{sniff_bytes, sniff_file, FileFormat};
 
 /// Attribute holding the colourspace name (colour-science spelling) in files luxcheck writes.
 pub const COLOURSPACE_ATTRIBUTE: &str = "luxcheck:colourspace";
@@ -110,7 +112,8 @@ pub enum ExrSample {
     Half,
 }
 
-/// Container formats [`read_image`] recognises by their first bytes.
+/// Container formats [`read_image`] recognises by their first bytes (the image part of
+/// [`sniff`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ImageFormat {
     /// OpenEXR (`76 2f 31 01`).
@@ -254,7 +257,6 @@ pub(crate) fn check_decoded_size(
     Ok(())
 }
 
-/// Reads as many bytes as fit into `buf` (fewer at end of file); returns how many.
 /// Fills `magic` with the first bytes of `path` (fewer for a shorter file) and returns how
 /// many were read; `Ok(None)` when `path` is a directory. Errors name the file.
 fn read_magic(path: &Path, magic: &mut [u8]) -> Result<Option<usize>, ImageError> {
@@ -266,20 +268,7 @@ fn read_magic(path: &Path, magic: &mut [u8]) -> Result<Option<usize>, ImageError
     if file.metadata().map_err(io_error)?.is_dir() {
         return Ok(None);
     }
-    read_up_to(&mut file, magic).map(Some).map_err(io_error)
-}
-
-fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
-    let mut filled = 0;
-    while filled < buf.len() {
-        match reader.read(&mut buf[filled..]) {
-            Ok(0) => break,
-            Ok(n) => filled += n,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(filled)
+    sniff::read_up_to(&mut file, magic).map(Some).map_err(io_error)
 }
 
 #[cfg(test)]

@@ -309,19 +309,8 @@ fn number_or_fraction<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f
         None => None,
         Some(Raw::Number(v)) => Some(v),
         Some(Raw::Integer(v)) => Some(v as f64),
-        Some(Raw::Text(s)) => Some(parse_fraction(&s).ok_or_else(|| {
-            serde::de::Error::custom(format!("`{s}` is not a number or a fraction such as \"1/250\""))
-        })?),
+        Some(Raw::Text(s)) => Some(crate::numeric::parse_fraction(&s).map_err(serde::de::Error::custom)?.value()),
     })
-}
-
-/// Parses `"1/250"`, `"0.004"` or `"2"` to f64.
-pub fn parse_fraction(s: &str) -> Option<f64> {
-    let s = s.trim();
-    match s.split_once('/') {
-        Some((n, d)) => Some(n.trim().parse::<f64>().ok()? / d.trim().parse::<f64>().ok()?),
-        None => s.parse().ok(),
-    }
 }
 
 /// Deserialises and validates one capture table found at `key` of the manifest `path`.

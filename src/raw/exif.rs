@@ -64,36 +64,15 @@ impl Rational {
 impl std::str::FromStr for Rational {
     type Err = String;
 
-    /// Parses `"1/250"`, `"28/10"`, `"2.8"` (→ 28/10) or `"8"` exactly (no float rounding).
+    /// Parses `"1/250"`, `"28/10"`, `"2.8"` (→ 28/10), `"1/3.2"` (→ 10/32) or `"8"` with
+    /// [`crate::numeric::parse_fraction`], keeping plain decimals exact (no float rounding);
+    /// other numbers (`1e-3`) become [`Rational::approximate`] of their value.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let s = s.trim();
-        let bad = || format!("`{s}` is not a rational: expected e.g. 1/250, 2.8 or 8");
-        if let Some((n, d)) = s.split_once('/') {
-            let num: i64 = n.trim().parse().map_err(|_| bad())?;
-            let den: i64 = d.trim().parse().map_err(|_| bad())?;
-            return if den == 0 {
-                Err(format!("`{s}` has a zero denominator"))
-            } else {
-                Ok(Self::new(num, den))
-            };
-        }
-        let (int, frac) = s.split_once('.').unwrap_or((s, ""));
-        if frac.len() > 9 || !frac.chars().all(|c| c.is_ascii_digit()) {
-            return Err(bad());
-        }
-        let den = 10i64.pow(frac.len() as u32);
-        let whole: i64 = if int.is_empty() {
-            0
-        } else {
-            int.parse().map_err(|_| bad())?
-        };
-        let part: i64 = if frac.is_empty() {
-            0
-        } else {
-            frac.parse().map_err(|_| bad())?
-        };
-        let sign = if int.starts_with('-') { -1 } else { 1 };
-        Ok(Self::new(whole * den + sign * part, den))
+        let f = crate::numeric::parse_fraction(s).map_err(|e| e.to_string())?;
+        Ok(match f.exact {
+            Some((num, den)) => Self::new(num, den),
+            None => Self::approximate(f.value()),
+        })
     }
 }
 
@@ -105,9 +84,17 @@ impl std::fmt::Display for Rational {
 
 /// Exposure settings and camera identity read from a file's EXIF.
 ///
-/// ISO speed fields follow Exif 2.32 §4.6.5 (tags 0x8827, 0x8830–0x8835).
+/// ISO speed fields follow Exif 2.32 §4.6.5 (tags 0x8827, 0x8830–0x8835). Nested (flattened)
+/// in [`super::RawMetadata`]; the fields that struct does not fill (standard output
+/// sensitivity, the maker-note ISO and its source, warnings) are left out of JSON when empty.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct ExifExposure {
+    /// Make (0x010F), trimmed.
+    pub make: Option<String>,
+    /// Model (0x0110), trimmed.
+    pub model: Option<String>,
+    /// LensModel (0xA434), prefixed by LensMake (0xA433) when that is not already in it.
+    pub lens: Option<String>,
     /// FNumber (0x829D), the f-number N.
     pub f_number: Option<Rational>,
     /// ExposureTime (0x829A) in seconds.
@@ -117,6 +104,7 @@ pub struct ExifExposure {
     /// SensitivityType (0x8830): which of the following the ISO value is.
     pub sensitivity_type: Option<u16>,
     /// StandardOutputSensitivity (0x8831).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub standard_output_sensitivity: Option<u32>,
     /// RecommendedExposureIndex (0x8832).
     pub recommended_exposure_index: Option<u32>,
@@ -136,22 +124,19 @@ pub struct ExifExposure {
     pub focal_plane_y_resolution: Option<Rational>,
     /// FocalPlaneResolutionUnit (0xA210): 2 = inch, 3 = centimetre, 4 = mm, 5 = µm.
     pub focal_plane_resolution_unit: Option<u16>,
-    /// Make (0x010F), trimmed.
-    pub make: Option<String>,
-    /// Model (0x0110), trimmed.
-    pub model: Option<String>,
-    /// LensModel (0xA434), prefixed by LensMake (0xA433) when that is not already in it.
-    pub lens: Option<String>,
     /// DateTimeOriginal (0x9003) as stored ("YYYY:MM:DD HH:MM:SS"), plus OffsetTimeOriginal if present.
     pub capture_time: Option<String>,
     /// Orientation (0x0112), 1–8.
     pub orientation: Option<u16>,
     /// ISO from the Nikon maker note (tag 0x0002), for cameras that leave the Exif tag out
     /// (the Nikon D1); used as `iso` when 0x8827 is absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub maker_note_iso: Option<u32>,
     /// Where `iso` came from when not the Exif tag 0x8827 (e.g. "Nikon maker note 0x0002").
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub iso_source: Option<String>,
     /// Missing exposure-critical tags and values that could not be used, in words.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
 }
 
@@ -222,7 +207,7 @@ pub fn read_baseline_exposure(path: &Path) -> Option<f64> {
     use std::io::Read;
     let mut bytes = Vec::new();
     std::fs::File::open(path).ok()?.take(TIFF_PREFIX_BYTES as u64).read_to_end(&mut bytes).ok()?;
-    if !(bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*")) {
+    if crate::image::sniff_bytes(&bytes).and_then(|f| f.image_format()) != Some(crate::image::ImageFormat::Tiff) {
         return None;
     }
     let mut reader = exif::Reader::new();
@@ -322,7 +307,8 @@ fn parse_exif(path: &Path, bytes: &[u8]) -> Result<exif::Exif, RawError> {
     let mut reader = exif::Reader::new();
     reader.continue_on_error(true);
     let partial = |r: Result<exif::Exif, exif::Error>| r.or_else(|e| e.distill_partial_result(|_| {}));
-    let tiff_variant = bytes.len() >= 8 && matches!(&bytes[0..4], b"IIU\0" | b"IIRO" | b"IIRS" | b"MMOR");
+    let format = crate::image::sniff_bytes(bytes);
+    let tiff_variant = bytes.len() >= 8 && format.is_some_and(|f| f.is_tiff_variant());
     if tiff_variant {
         let mut bytes = bytes.to_vec();
         if bytes[0] == b'I' {
@@ -334,7 +320,7 @@ fn parse_exif(path: &Path, bytes: &[u8]) -> Result<exif::Exif, RawError> {
         }
         return partial(reader.read_raw(bytes)).map_err(|e| no_exif(e.to_string()));
     }
-    if bytes.len() > TIFF_PREFIX_BYTES && (bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*")) {
+    if bytes.len() > TIFF_PREFIX_BYTES && format.and_then(|f| f.image_format()) == Some(crate::image::ImageFormat::Tiff) {
         // A large TIFF-based raw keeps its IFDs near the start: parse a prefix strictly (no
         // copy of the pixel data); any IFD beyond it makes that fail, and the whole is read.
         if let Ok(exif) = exif::Reader::new().read_raw(bytes[..TIFF_PREFIX_BYTES].to_vec()) {

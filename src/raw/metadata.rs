@@ -23,42 +23,13 @@ pub struct RawMetadata {
     /// Container format by content: rawler's format name ("CR2", "DNG", …) or
     /// "JPEG", "PNG", "TIFF", "OpenEXR", "Radiance HDR".
     pub format: String,
-    /// Camera make as the file stores it.
-    pub make: Option<String>,
-    /// Camera model as the file stores it.
-    pub model: Option<String>,
-    /// Lens description.
-    pub lens: Option<String>,
-    /// f-number N.
-    pub f_number: Option<Rational>,
-    /// Exposure time in seconds.
-    pub exposure_time: Option<Rational>,
-    /// ISO speed (PhotographicSensitivity; the recommended exposure index when that is all there is).
-    pub iso: Option<u32>,
-    /// Exif SensitivityType (0x8830).
-    pub sensitivity_type: Option<u16>,
-    /// Exif RecommendedExposureIndex (0x8832).
-    pub recommended_exposure_index: Option<u32>,
-    /// Exif ISOSpeed (0x8833).
-    pub iso_speed: Option<u32>,
-    /// Exif ISOSpeedLatitudeyyy (0x8834).
-    pub iso_speed_latitude_yyy: Option<u32>,
-    /// Exif ISOSpeedLatitudezzz (0x8835).
-    pub iso_speed_latitude_zzz: Option<u32>,
-    /// Focal length in millimetres.
-    pub focal_length_mm: Option<Rational>,
-    /// 35 mm-equivalent focal length in millimetres.
-    pub focal_length_35mm: Option<u32>,
-    /// Focal-plane X resolution (pixels per unit), the sensor-size source.
-    pub focal_plane_x_resolution: Option<Rational>,
-    /// Focal-plane Y resolution (pixels per unit).
-    pub focal_plane_y_resolution: Option<Rational>,
-    /// Focal-plane resolution unit (2 = inch, 3 = cm, 4 = mm, 5 = µm).
-    pub focal_plane_resolution_unit: Option<u16>,
-    /// Capture time as stored (Exif DateTimeOriginal).
-    pub capture_time: Option<String>,
-    /// Exif orientation 1–8.
-    pub orientation: Option<u16>,
+    /// Exposure settings and camera identity (make, model, lens, f-number, exposure time,
+    /// ISO and its Exif 2.32 speed fields, focal length and focal-plane resolution, capture
+    /// time, orientation), from rawler's metadata, the EXIF tags or CIFF records (see
+    /// `sources`); its fields appear at the top level of the JSON. Its own `warnings` stay
+    /// empty: every warning is in [`RawMetadata::warnings`].
+    #[serde(flatten)]
+    pub exif: ExifExposure,
     /// Width in pixels of the active area (raw) or image (LDR).
     pub width: Option<usize>,
     /// Height in pixels of the active area (raw) or image (LDR).
@@ -97,24 +68,7 @@ impl RawMetadata {
         Self {
             file: path.to_path_buf(),
             format,
-            make: None,
-            model: None,
-            lens: None,
-            f_number: None,
-            exposure_time: None,
-            iso: None,
-            sensitivity_type: None,
-            recommended_exposure_index: None,
-            iso_speed: None,
-            iso_speed_latitude_yyy: None,
-            iso_speed_latitude_zzz: None,
-            focal_length_mm: None,
-            focal_length_35mm: None,
-            focal_plane_x_resolution: None,
-            focal_plane_y_resolution: None,
-            focal_plane_resolution_unit: None,
-            capture_time: None,
-            orientation: None,
+            exif: ExifExposure::default(),
             width: None,
             height: None,
             active_area: None,
@@ -131,33 +85,14 @@ impl RawMetadata {
             warnings: Vec::new(),
         }
     }
+}
 
-    /// The exposure fields as an [`ExifExposure`] (e.g. to write them into a DNG).
-    pub fn exposure(&self) -> ExifExposure {
-        ExifExposure {
-            f_number: self.f_number,
-            exposure_time: self.exposure_time,
-            iso: self.iso,
-            sensitivity_type: self.sensitivity_type,
-            standard_output_sensitivity: None,
-            recommended_exposure_index: self.recommended_exposure_index,
-            iso_speed: self.iso_speed,
-            iso_speed_latitude_yyy: self.iso_speed_latitude_yyy,
-            iso_speed_latitude_zzz: self.iso_speed_latitude_zzz,
-            focal_length_mm: self.focal_length_mm,
-            focal_length_35mm: self.focal_length_35mm,
-            focal_plane_x_resolution: self.focal_plane_x_resolution,
-            focal_plane_y_resolution: self.focal_plane_y_resolution,
-            focal_plane_resolution_unit: self.focal_plane_resolution_unit,
-            make: self.make.clone(),
-            model: self.model.clone(),
-            lens: self.lens.clone(),
-            capture_time: self.capture_time.clone(),
-            orientation: self.orientation,
-            maker_note_iso: None,
-            iso_source: None,
-            warnings: Vec::new(),
-        }
+/// Reads of the exposure fields go through to [`RawMetadata::exif`] (`md.exif.f_number` is
+/// `md.exif.f_number`), as they did when the fields were copied into this struct.
+impl std::ops::Deref for RawMetadata {
+    type Target = ExifExposure;
+    fn deref(&self) -> &ExifExposure {
+        &self.exif
     }
 }
 
@@ -172,22 +107,17 @@ pub fn read_metadata(path: &Path) -> Result<RawMetadata, RawError> {
     Ok(load(path)?.0)
 }
 
-/// What the content of a file is, judged by its first bytes.
+/// What the content of a file is as an image container ([`crate::image::sniff_bytes`]; a DNG
+/// or CR2 is a TIFF container), named as [`RawMetadata::format`] names it.
 fn sniff(bytes: &[u8]) -> Option<&'static str> {
-    let starts = |m: &[u8]| bytes.len() >= m.len() && &bytes[..m.len()] == m;
-    if starts(&[0xFF, 0xD8, 0xFF]) {
-        Some("JPEG")
-    } else if starts(b"\x89PNG\r\n\x1a\n") {
-        Some("PNG")
-    } else if starts(b"II*\0") || starts(b"MM\0*") {
-        Some("TIFF")
-    } else if starts(&[0x76, 0x2F, 0x31, 0x01]) {
-        Some("OpenEXR")
-    } else if starts(b"#?RADIANCE") || starts(b"#?RGBE") {
-        Some("Radiance HDR")
-    } else {
-        None
-    }
+    use crate::image::ImageFormat;
+    Some(match crate::image::sniff_bytes(bytes)?.image_format()? {
+        ImageFormat::Jpeg => "JPEG",
+        ImageFormat::Png => "PNG",
+        ImageFormat::Tiff => "TIFF",
+        ImageFormat::OpenExr => "OpenEXR",
+        ImageFormat::Radiance => "Radiance HDR",
+    })
 }
 
 fn has_raw_extension(path: &Path) -> Option<String> {
@@ -347,10 +277,10 @@ fn map_polynomials(ops: &[u8]) -> Vec<(usize, usize, Vec<f64>)> {
 /// Records `source` for every exposure value present in `md` that has no source yet.
 fn note_sources(md: &mut RawMetadata, source: &str, iso_source: Option<&str>) {
     let present = [
-        ("f_number", md.f_number.is_some()),
-        ("exposure_time", md.exposure_time.is_some()),
-        ("iso", md.iso.is_some()),
-        ("focal_length_mm", md.focal_length_mm.is_some()),
+        ("f_number", md.exif.f_number.is_some()),
+        ("exposure_time", md.exif.exposure_time.is_some()),
+        ("iso", md.exif.iso.is_some()),
+        ("focal_length_mm", md.exif.focal_length_mm.is_some()),
     ];
     for (key, is_some) in present {
         if is_some && !md.sources.contains_key(key) {
@@ -367,27 +297,27 @@ fn apply_ciff(md: &mut RawMetadata, bytes: &[u8]) {
     let mut put = |key: &str, source: &str| {
         md.sources.entry(key.to_string()).or_insert_with(|| source.to_string());
     };
-    if md.f_number.is_none() {
+    if md.exif.f_number.is_none() {
         if let Some(v) = c.f_number {
-            md.f_number = Some(Rational::approximate(v));
+            md.exif.f_number = Some(Rational::approximate(v));
             put("f_number", "CIFF ShotInfo 0x102A (Canon Av code, 2^(Av/2))");
         }
     }
-    if md.exposure_time.is_none() {
+    if md.exif.exposure_time.is_none() {
         if let Some(v) = c.exposure_time {
-            md.exposure_time = Some(Rational::approximate(v));
+            md.exif.exposure_time = Some(Rational::approximate(v));
             put("exposure_time", "CIFF ShotInfo 0x102A (Canon Tv code, 2^-Tv s)");
         }
     }
-    if md.iso.is_none() {
+    if md.exif.iso.is_none() {
         if let Some(v) = c.iso {
-            md.iso = Some(v);
+            md.exif.iso = Some(v);
             put("iso", "CIFF ShotInfo 0x102A (BaseISO x AutoISO / 100)");
         }
     }
-    if md.focal_length_mm.is_none() {
+    if md.exif.focal_length_mm.is_none() {
         if let Some(v) = c.focal_length_mm {
-            md.focal_length_mm = Some(Rational::approximate(v));
+            md.exif.focal_length_mm = Some(Rational::approximate(v));
             put("focal_length_mm", "CIFF FocalLength 0x1029");
         }
     }
@@ -401,7 +331,7 @@ fn strip_path(message: &str, path: &Path) -> String {
 /// Copies EXIF fields into `md` where `md` has none (`all`: also warn about missing exposure).
 fn apply_exif(md: &mut RawMetadata, exif: &ExifExposure, all: bool) {
     macro_rules! fill {
-        ($($f:ident),*) => { $( if md.$f.is_none() { md.$f = exif.$f.clone(); } )* };
+        ($($f:ident),*) => { $( if md.exif.$f.is_none() { md.exif.$f = exif.$f.clone(); } )* };
     }
     fill!(
         make,
@@ -439,24 +369,24 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
     match raw.metadata(path, source) {
         Ok(m) => {
             let e = &m.exif;
-            md.f_number = e.fnumber.as_ref().and_then(rational);
-            md.exposure_time = e.exposure_time.as_ref().and_then(rational);
-            md.iso = e.iso_speed_ratings.map(u32::from).filter(|&v| v > 0);
-            md.sensitivity_type = e.sensitivity_type;
-            md.recommended_exposure_index = e.recommended_exposure_index;
-            md.iso_speed = e.iso_speed;
-            md.focal_length_mm = e.focal_length.as_ref().and_then(rational);
-            md.capture_time = e.date_time_original.clone();
-            md.orientation = e.orientation;
-            md.lens = e
+            md.exif.f_number = e.fnumber.as_ref().and_then(rational);
+            md.exif.exposure_time = e.exposure_time.as_ref().and_then(rational);
+            md.exif.iso = e.iso_speed_ratings.map(u32::from).filter(|&v| v > 0);
+            md.exif.sensitivity_type = e.sensitivity_type;
+            md.exif.recommended_exposure_index = e.recommended_exposure_index;
+            md.exif.iso_speed = e.iso_speed;
+            md.exif.focal_length_mm = e.focal_length.as_ref().and_then(rational);
+            md.exif.capture_time = e.date_time_original.clone();
+            md.exif.orientation = e.orientation;
+            md.exif.lens = e
                 .lens_model
                 .clone()
                 .or_else(|| m.lens.as_ref().map(|l| format!("{} {}", l.lens_make, l.lens_model)));
             if !m.make.is_empty() {
-                md.make = Some(m.make.clone());
+                md.exif.make = Some(m.make.clone());
             }
             if !m.model.is_empty() {
-                md.model = Some(m.model.clone());
+                md.exif.model = Some(m.model.clone());
             }
         }
         Err(e) => md.warnings.push(format!(
@@ -469,9 +399,9 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
     let exif = exif_exposure_from_bytes(path, bytes).ok();
     if let Some(exif) = &exif {
         for (name, ours, theirs) in [
-            ("f_number", md.f_number, exif.f_number),
-            ("exposure_time", md.exposure_time, exif.exposure_time),
-            ("focal_length_mm", md.focal_length_mm, exif.focal_length_mm),
+            ("f_number", md.exif.f_number, exif.f_number),
+            ("exposure_time", md.exif.exposure_time, exif.exposure_time),
+            ("focal_length_mm", md.exif.focal_length_mm, exif.focal_length_mm),
         ] {
             if let (Some(a), Some(b)) = (ours, theirs) {
                 if a.value() != b.value() {
@@ -482,10 +412,10 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
             }
         }
         if exif.make.is_some() {
-            md.make = exif.make.clone();
+            md.exif.make = exif.make.clone();
         }
         if exif.model.is_some() {
-            md.model = exif.model.clone();
+            md.exif.model = exif.model.clone();
         }
         apply_exif(&mut md, exif, false);
         note_sources(&mut md, "EXIF", exif.iso_source.as_deref());
@@ -494,19 +424,19 @@ fn load_raw(path: &Path, source: &RawSource, raw: &OpenRaw) -> (RawMetadata, Opt
     apply_ciff(&mut md, bytes);
     // Exif 2.3 §4.6.5: PhotographicSensitivity is a SHORT, so ISO above 65535 is stored as
     // 65535 with the real value in RecommendedExposureIndex or ISOSpeed.
-    let fuller = md.recommended_exposure_index.or(md.iso_speed);
-    if md.iso.is_none() || (md.iso == Some(65535) && fuller.is_some_and(|v| v > 65535)) {
-        md.iso = fuller.or(md.iso);
+    let fuller = md.exif.recommended_exposure_index.or(md.exif.iso_speed);
+    if md.exif.iso.is_none() || (md.exif.iso == Some(65535) && fuller.is_some_and(|v| v > 65535)) {
+        md.exif.iso = fuller.or(md.exif.iso);
         if fuller.is_some() {
-            let s = if md.recommended_exposure_index.is_some() { "EXIF RecommendedExposureIndex 0x8832" } else { "EXIF ISOSpeed 0x8833" };
+            let s = if md.exif.recommended_exposure_index.is_some() { "EXIF RecommendedExposureIndex 0x8832" } else { "EXIF ISOSpeed 0x8833" };
             md.sources.insert("iso".into(), s.into());
         }
     }
     md.warnings.extend(missing_exposure_warnings(
-        md.f_number.is_some(),
-        md.exposure_time.is_some(),
-        md.iso.is_some(),
-        md.focal_length_mm.is_some(),
+        md.exif.f_number.is_some(),
+        md.exif.exposure_time.is_some(),
+        md.exif.iso.is_some(),
+        md.exif.focal_length_mm.is_some(),
         "the file's metadata",
     ));
     // 3. The raw image: layout, levels, colour.

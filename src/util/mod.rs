@@ -1,7 +1,10 @@
-//! Small helpers shared by every stage: atomic file output.
+//! Small helpers shared by every stage: atomic file output; checked numbers from text
+//! ([`parse`]).
 
 use std::io::{self, Write};
 use std::path::Path;
+
+pub mod parse;
 
 /// Writes a file atomically: `write` fills a temporary file in the destination's folder,
 /// which is flushed, synced and renamed over `path` only if `write` succeeds. Readers never
