@@ -6,8 +6,8 @@ use std::time::Instant;
 use anyhow::Context;
 
 use super::{Global, Outcome};
-use crate::image::{write_exr, ExrSample};
-use crate::merge::{self, MergeMode, MergeOptions, RequestedResponse, Response, Weighting};
+use crate::image::ExrSample;
+use crate::merge::{self, MergeMode, MergeOptions, MergeOutputs, RequestedResponse, Response, Weighting};
 
 /// Arguments of `luxcheck merge`.
 #[derive(Debug, clap::Args)]
@@ -35,13 +35,13 @@ pub struct Args {
     pub response: Option<String>,
     /// Exposure time(s) in seconds overriding EXIF: one for all frames or one per frame
     /// (in the order given), comma-separated; each a decimal (`0.004`) or a fraction (`1/250`).
-    #[arg(long, value_delimiter = ',', value_parser = super::expose::parse_exposure_time)]
+    #[arg(long, value_delimiter = ',', value_parser = crate::util::parse::parse_exposure_time)]
     pub exposure_time: Vec<f64>,
     /// F-number(s) overriding EXIF (one, or one per frame).
-    #[arg(long, value_delimiter = ',', value_parser = super::expose::parse_positive, allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', value_parser = crate::util::parse::parse_positive, allow_negative_numbers = true)]
     pub f_number: Vec<f64>,
     /// ISO value(s) overriding EXIF (one, or one per frame).
-    #[arg(long, value_delimiter = ',', value_parser = super::expose::parse_positive, allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', value_parser = crate::util::parse::parse_positive, allow_negative_numbers = true)]
     pub iso: Vec<f64>,
     /// Robust mode: reject a frame at a pixel beyond this many standard deviations.
     #[arg(long, default_value_t = 4.0)]
@@ -65,46 +65,18 @@ pub struct Args {
     pub white_level: Option<crate::raw::WhiteLevelChoice>,
 }
 
-#[derive(serde::Serialize)]
-struct Report<'a> {
-    output: &'a PathBuf,
-    mode: &'static str,
-    weighting: &'static str,
-    response: String,
-    width: usize,
-    height: usize,
-    frames: &'a [merge::FrameReport],
-    clipped_in_all_frames: usize,
-    clipped_luminance_fraction: f64,
-    ghost_pixels: usize,
-    warnings: &'a [String],
-    /// Wall time: reading + decoding, merging, writing the EXR, total.
-    read_seconds: f64,
-    merge_seconds: f64,
-    write_seconds: f64,
-    seconds: f64,
-}
-
-fn write_png_map(path: &PathBuf, width: usize, height: usize, data: Vec<u8>) -> anyhow::Result<()> {
-    let img = image::GrayImage::from_raw(width as u32, height as u32, data).context("map size")?;
-    let mut bytes = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
-        .with_context(|| format!("{}: cannot encode PNG", path.display()))?;
-    crate::util::atomic_write_bytes(path, &bytes).with_context(|| format!("{}: cannot write", path.display()))
-}
-
-/// Runs `luxcheck merge`.
+/// Runs `luxcheck merge` ([`merge::merge_to_files`]).
 pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     let start = Instant::now();
     let weighting = Weighting::from_name(&args.weighting)
         .with_context(|| format!("--weighting `{}`: expected one of {}", args.weighting, Weighting::known_names()))?;
-    // Parsed before reading so a bad spec fails fast; resolved against the frames' kinds below.
+    // Parsed before reading so a bad spec fails fast; resolved against the frames' kinds.
     let requested = RequestedResponse::parse(args.response.as_deref())?;
     let mode = if args.mode == "robust" { MergeMode::Robust } else { MergeMode::Compat };
     for (flag, v) in [("ghost-sigma", args.ghost_sigma), ("ghost-tolerance", args.ghost_tolerance)] {
         anyhow::ensure!(v.is_finite() && v >= 0.0, "--{flag} {v}: expected a non-negative number");
     }
-    let mut opts = MergeOptions {
+    let opts = MergeOptions {
         mode,
         weighting,
         response: Response::Linear,
@@ -116,71 +88,24 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         raw_white_level: args.white_level.unwrap_or_default(),
         ..MergeOptions::default()
     };
-    let t_read = Instant::now();
-    let (frames, white_level_notes) = merge::read_frames_noting(&args.frames, &opts)?;
-    let read_seconds = t_read.elapsed().as_secs_f64();
-    // Raw and float frames: always linear (an LDR response on them is an error naming the
-    // frame); 8/16-bit frames: srgb unless told; never both kinds in one bracket.
-    let recover = requested == RequestedResponse::Recover;
-    opts.response = match merge::kind::resolve_response(&frames, &requested)? {
-        Some(r) => r,
-        None => Response::Table(merge::recover_response_debevec1997(&frames)?),
-    };
-    let t_merge = Instant::now();
-    let mut result = merge::merge_frames(&frames, &opts)?;
-    result.warnings.splice(0..0, white_level_notes);
-    let merge_seconds = t_merge.elapsed().as_secs_f64();
-    drop(frames);
     let sample = if args.half { ExrSample::Half } else { ExrSample::Float };
-    let t_write = Instant::now();
-    write_exr(&args.output, &result.image, sample)?;
-    let write_seconds = t_write.elapsed().as_secs_f64();
-    let (w, h) = (result.image.width(), result.image.height());
-    if let Some(p) = &args.ghost_map {
-        write_png_map(p, w, h, result.ghost_rejections.iter().copied().collect())?;
-    }
-    if let Some(p) = &args.clipped_map {
-        write_png_map(p, w, h, result.clipped_map.iter().map(|&c| if c { 255 } else { 0 }).collect())?;
-    }
-    let report = Report {
-        output: &args.output,
-        mode: mode.name(),
-        weighting: weighting.name(),
-        response: if recover { "debevec1997 (recovered)".into() } else { opts.response.describe() },
-        width: w,
-        height: h,
-        frames: &result.frames,
-        clipped_in_all_frames: result.clipped_in_all_frames,
-        clipped_luminance_fraction: result.clipped_luminance_fraction,
-        ghost_pixels: result.ghost_pixels,
-        warnings: &result.warnings,
-        read_seconds,
-        merge_seconds,
-        write_seconds,
-        seconds: start.elapsed().as_secs_f64(),
-    };
+    let outputs = MergeOutputs { exr: &args.output, sample, ghost_map: args.ghost_map.as_deref(), clipped_map: args.clipped_map.as_deref() };
+    let report = merge::merge_to_files(&args.frames, opts, &requested, &outputs, start)?;
     let mut human = format!(
         "merged {} frame(s) ({}×{}, mode {}, weighting {}, response {}) -> {}\n",
-        result.frames.len(),
-        w,
-        h,
-        mode.name(),
-        weighting.name(),
+        report.frames.len(),
+        report.width,
+        report.height,
+        report.mode,
+        report.weighting,
         report.response,
         args.output.display()
     );
-    for f in &result.frames {
-        human.push_str(&format!(
-            "  {}: f/{} {} s ISO {} ({} frame, response {})\n",
-            f.path.display(),
-            f.exposure.f_number,
-            f.exposure.exposure_time,
-            f.exposure.iso,
-            f.kind.name(),
-            f.response
-        ));
+    for f in &report.frames {
+        let e = &f.exposure;
+        human.push_str(&format!("  {}: f/{} {} s ISO {} ({} frame, response {})\n", f.path.display(), e.f_number, e.exposure_time, e.iso, f.kind.name(), f.response));
     }
-    for warning in &result.warnings {
+    for warning in &report.warnings {
         human.push_str(&format!("warning: {warning}\n"));
     }
     Outcome::ok(&report, human)

@@ -17,6 +17,7 @@
 
 pub mod compat;
 pub mod debevec1997;
+pub mod files;
 pub mod fisheye;
 pub mod kind;
 pub mod linalg;
@@ -33,6 +34,7 @@ use crate::image::Image;
 use crate::photometry::Colourspace;
 use crate::raw::ldr::{self, LdrError, StoredFrame, StoredPixels};
 
+pub use files::{merge_to_files, MergeOutputs, MergeReport};
 pub use kind::{FrameKind, RequestedResponse};
 pub use response::{HdrgenResponse, Response, ResponseError, ResponseTable};
 pub use weighting::Weighting;
@@ -89,6 +91,9 @@ pub enum MergeError {
     /// The Debevec weighting has no positive weight anywhere in a frame.
     #[error("{path}: every pixel is at the ends of the range, the Debevec 1997 weighting has no positive weight")]
     NoUsablePixels { path: PathBuf },
+    /// A ghost or clipped-pixel map could not be encoded or written.
+    #[error("{path}: {message}")]
+    WriteMap { path: PathBuf, message: String },
 }
 
 /// How to combine the frames.
@@ -297,33 +302,14 @@ pub fn read_frames_noting(paths: &[PathBuf], opts: &MergeOptions) -> Result<(Vec
     Ok((frames.into_iter().map(|(f, _)| f).collect(), notes))
 }
 
-/// The image container of a file by its magic bytes (`None`: not an image, e.g. a raw frame).
+/// The image container of a file by its content ([`crate::image::sniff_file`]); `None`: not
+/// an image but a camera raw (DNG, CR2, RW2, ORF, or any format the sniffer does not know).
 fn image_format(path: &Path) -> Option<crate::image::ImageFormat> {
-    use std::io::Read;
-    let mut magic = [0u8; 16];
-    let n = std::fs::File::open(path).and_then(|mut f| f.read(&mut magic)).unwrap_or(0);
-    // A DNG is a TIFF container: treat TIFFs with DNG tags as raw frames.
-    let format = crate::image::ImageFormat::from_magic(&magic[..n]);
-    if format == Some(crate::image::ImageFormat::Tiff) && is_dng(path) {
+    let format = crate::image::sniff_file(path).ok().flatten()?;
+    if format.is_raw() {
         return None;
     }
-    format
-}
-
-/// Whether a TIFF file carries the DNGVersion tag (50706) in IFD0.
-fn is_dng(path: &Path) -> bool {
-    let Ok(bytes) = std::fs::read(path) else { return false };
-    if bytes.len() < 8 {
-        return false;
-    }
-    let le = &bytes[..2] == b"II";
-    let u16_at = |i: usize| bytes.get(i..i + 2).map(|b| if le { u16::from_le_bytes([b[0], b[1]]) } else { u16::from_be_bytes([b[0], b[1]]) });
-    let u32_at = |i: usize| {
-        bytes.get(i..i + 4).map(|b| if le { u32::from_le_bytes([b[0], b[1], b[2], b[3]]) } else { u32::from_be_bytes([b[0], b[1], b[2], b[3]]) })
-    };
-    let Some(ifd) = u32_at(4).map(|v| v as usize) else { return false };
-    let Some(count) = u16_at(ifd) else { return false };
-    (0..count as usize).any(|k| u16_at(ifd + 2 + 12 * k) == Some(50706))
+    format.image_format()
 }
 
 /// Whether the file is an HDR float format (OpenEXR, Radiance), by its magic bytes.
