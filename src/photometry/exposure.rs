@@ -207,6 +207,102 @@ impl CameraExposure {
     }
 }
 
+/// The camera a renderer's EV100 describes: N = 1, t = 2^−EV100 s, S = 100, so that
+/// [`exposure_value_100`] gives back `ev100` (as render frames without settings are exposed).
+/// Returns (f-number, exposure time, ISO).
+///
+/// ```
+/// use luxcheck::photometry::exposure::{ev100_camera_settings, exposure_value_100};
+/// let (n, t, s) = ev100_camera_settings(11.5);
+/// assert!((exposure_value_100(n, t, s) - 11.5).abs() < 1e-12);
+/// ```
+pub fn ev100_camera_settings(ev100: f64) -> (f64, f64, f64) {
+    (1.0, 2f64.powf(-ev100), 100.0)
+}
+
+/// The numbers of one exposure as `luxcheck expose` reports them (SI units): lens factor,
+/// focal plane and normalised exposure of a luminance (ISO 12232:2019 §4, §6.2),
+/// saturation luminance, EV100, the Lagarde 2014 scale and the ISO 2720 meter averages.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ExposureSummary {
+    /// Lens factor q = π T f_v cos⁴θ / 4.
+    pub q: f64,
+    /// Image distance i, metres.
+    pub image_distance_m: f64,
+    /// H = q L t F² / (A² i²) + H_f (when a luminance was given).
+    pub focal_plane_exposure_lx_s: Option<f64>,
+    /// H · S / 78 (1.0 = saturation) (when a luminance was given).
+    pub normalised_exposure: Option<f64>,
+    /// Luminance at which the normalised exposure reaches 1.
+    pub saturation_luminance_cd_m2: f64,
+    /// EV100 of the settings.
+    pub ev100: f64,
+    /// 1 / (78 / (100 q) · 2^EV100).
+    pub lagarde2014_scale: f64,
+    /// N² K / (t S), K = 12.5.
+    pub average_luminance_cd_m2: f64,
+    /// N² C / (t S), C = 250.
+    pub average_illuminance_lx: f64,
+    /// Which luminance maps to 1.0: ISO 12232 saturation-based speed with this lens's q.
+    pub convention: &'static str,
+    /// The inputs, echoed.
+    pub input: ExposureInput,
+}
+
+/// The inputs of an [`ExposureSummary`], echoed (SI units).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ExposureInput {
+    pub luminance_cd_m2: Option<f64>,
+    /// The renderer EV100 the settings came from, if they did ([`ev100_camera_settings`]).
+    pub ev100: Option<f64>,
+    pub exposure_compensation: f64,
+    pub f_number: f64,
+    pub exposure_time_s: f64,
+    pub iso: f64,
+    pub focal_length_m: f64,
+    /// The focus distance the image distance came from (`None`: the image distance was given).
+    pub focus_distance_m: Option<f64>,
+    pub flare_lx_s: f64,
+    pub transmission: f64,
+    pub vignetting: f64,
+    pub off_axis_deg: f64,
+}
+
+impl CameraExposure {
+    /// The [`ExposureSummary`] of these settings, of `luminance` (cd/m²) when given; `ev100`
+    /// (with its exposure compensation) and `focus_distance_m` are echoed as the camera's
+    /// description.
+    pub fn summary(&self, luminance: Option<f64>, ev100: Option<f64>, exposure_compensation: f64, focus_distance_m: Option<f64>) -> ExposureSummary {
+        let ev = self.ev100();
+        ExposureSummary {
+            q: self.q(),
+            image_distance_m: self.image_distance,
+            focal_plane_exposure_lx_s: luminance.map(|l| self.focal_plane_exposure(l)),
+            normalised_exposure: luminance.map(|l| self.normalised_exposure(l)),
+            saturation_luminance_cd_m2: self.saturation_luminance(),
+            ev100: ev,
+            lagarde2014_scale: lagarde2014_exposure_scale(ev, self.lens),
+            average_luminance_cd_m2: average_luminance(self.f_number, self.exposure_time, self.iso, METER_K_REFLECTED),
+            average_illuminance_lx: average_illuminance(self.f_number, self.exposure_time, self.iso, METER_C_INCIDENT),
+            convention: ExposureConvention::SaturationBasedSpeed.name(),
+            input: ExposureInput {
+                luminance_cd_m2: luminance,
+                ev100,
+                exposure_compensation,
+                f_number: self.f_number,
+                exposure_time_s: self.exposure_time,
+                iso: self.iso,
+                focal_length_m: self.focal_length,
+                focus_distance_m,
+                flare_lx_s: self.flare,
+                transmission: self.lens.transmission,
+                vignetting: self.lens.vignetting,
+                off_axis_deg: self.lens.off_axis_deg,
+            },
+        }
+    }
+}
+
 /// Focal plane exposure `H = q L t F² / (A² i²) + H_f` in lx·s (ISO 12232:2019 §4, eq. 1;
 /// colour-hdri `focal_plane_exposure`).
 ///
