@@ -10,10 +10,25 @@
 use std::path::Path;
 
 use exr::prelude::*;
-use luxcheck::cli::illuminance::streamed_illuminance;
 use luxcheck::image::{open_row_stream, read_image};
 use luxcheck::photometry::hemisphere::upper_hemisphere_illuminance;
-use luxcheck::photometry::IlluminanceMethod;
+use luxcheck::photometry::{IlluminanceMethod, PhotometryError};
+
+/// E_v of `path` streamed by `photometry::hemisphere::streamed_illuminance` from its
+/// scanline rows (`None`: not streamable, or streaming fell back), with the layer's
+/// (width, height, colourspace).
+fn streamed_illuminance(path: &Path, method: IlluminanceMethod) -> std::result::Result<Option<Streamed>, PhotometryError> {
+    let Some(rows) = open_row_stream(path).unwrap() else { return Ok(None) };
+    let e = luxcheck::photometry::hemisphere::streamed_illuminance(&rows, rows.colourspace().luminance_weights(), method)?;
+    Ok(e.map(|illuminance_lux| Streamed { width: rows.width(), height: rows.height(), colourspace: rows.colourspace(), illuminance_lux }))
+}
+
+struct Streamed {
+    width: usize,
+    height: usize,
+    colourspace: luxcheck::Colourspace,
+    illuminance_lux: f64,
+}
 
 /// A deterministic, non-trivial sky: every pixel different, brighter towards the zenith.
 fn value(x: usize, y: usize, c: usize, h: usize) -> f32 {
@@ -49,7 +64,7 @@ fn write_rgb(path: &Path, w: usize, h: usize, compression: Compression, half: bo
 /// Streamed and in-memory E_v of `path` by `method`; asserts streaming happened.
 fn both(path: &Path, method: IlluminanceMethod) -> (f64, f64) {
     assert!(open_row_stream(path).unwrap().is_some(), "{} not streamable", path.display());
-    let streamed = streamed_illuminance(path, None, method)
+    let streamed = streamed_illuminance(path, method)
         .unwrap()
         .unwrap_or_else(|| panic!("{}: streaming fell back", path.display()));
     let image = read_image(path).unwrap();
@@ -93,8 +108,12 @@ fn lagarde_streams_panoramas_that_are_not_two_to_one_and_exact_refuses_them() {
     write_rgb(&path, 50, 17, Compression::ZIP16, false);
     let (s, m) = both(&path, IlluminanceMethod::Lagarde2016);
     assert_eq!(s.to_bits(), m.to_bits());
-    let err = streamed_illuminance(&path, None, IlluminanceMethod::Exact).unwrap_err();
-    let text = format!("{err:#}");
+    let err = streamed_illuminance(&path, IlluminanceMethod::Exact).unwrap_err();
+    assert!(matches!(err, PhotometryError::NotEquirectangular { width: 50, height: 17, .. }), "{err}");
+    // The CLI names the file and suggests the method that takes any shape.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_luxcheck")).arg("illuminance").arg(&path).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let text = String::from_utf8_lossy(&out.stderr);
     assert!(text.contains("wide.exr") && text.contains("lagarde2016"), "{text}");
 }
 
@@ -157,7 +176,7 @@ fn non_finite_pixels_in_the_upper_hemisphere_fall_back_to_the_whole_read_and_its
     };
     let upper = dir.path().join("nan_upper.exr");
     write(&upper, 3);
-    assert!(streamed_illuminance(&upper, None, IlluminanceMethod::Exact).unwrap().is_none());
+    assert!(streamed_illuminance(&upper, IlluminanceMethod::Exact).unwrap().is_none());
     let err = read_image(&upper).unwrap_err().to_string();
     assert!(err.contains("nan_upper.exr") && err.contains("row 3"), "{err}");
     // A NaN in the ground is not in any integrated row (here in the same 16-row ZIP block as
@@ -165,7 +184,7 @@ fn non_finite_pixels_in_the_upper_hemisphere_fall_back_to_the_whole_read_and_its
     let lower = dir.path().join("nan_lower.exr");
     write(&lower, 12);
     assert!(read_image(&lower).is_err());
-    let e = streamed_illuminance(&lower, None, IlluminanceMethod::Exact).unwrap().unwrap();
+    let e = streamed_illuminance(&lower, IlluminanceMethod::Exact).unwrap().unwrap();
     assert!(e.illuminance_lux.is_finite() && e.illuminance_lux > 0.0);
 }
 
@@ -214,7 +233,7 @@ fn tiled_files_are_not_streamed_and_the_cli_reads_them_whole() {
         .to_file(&path)
         .unwrap();
     assert!(open_row_stream(&path).unwrap().is_none());
-    assert!(streamed_illuminance(&path, None, IlluminanceMethod::Exact).unwrap().is_none());
+    assert!(streamed_illuminance(&path, IlluminanceMethod::Exact).unwrap().is_none());
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_luxcheck"))
         .args(["--json", "illuminance"])
         .arg(&path)

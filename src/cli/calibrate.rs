@@ -67,18 +67,11 @@ pub fn default_output(input: &Path) -> PathBuf {
 pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     let file = &args.file;
     if !(args.lux.is_finite() && args.lux > 0.0) {
-        anyhow::bail!(
-            "{}: --lux {} is invalid: expected a positive, finite illuminance in lx",
-            file.display(),
-            args.lux
-        );
+        anyhow::bail!("{}: --lux {} is invalid: expected a positive, finite illuminance in lx", file.display(), args.lux);
     }
     let output = args.output.clone().unwrap_or_else(|| default_output(file));
     if same_file(file, &output) {
-        anyhow::bail!(
-            "{}: the output would overwrite the input; choose another path with -o",
-            output.display()
-        );
+        anyhow::bail!("{}: the output would overwrite the input; choose another path with -o", output.display());
     }
     let mut image = load_panorama(file, args.colourspace.as_deref())?;
     let weights = image.colourspace.luminance_weights();
@@ -95,21 +88,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     for key in [FORMAT_ATTRIBUTE, CHANNELS_ATTRIBUTE] {
         written.attributes.remove(key);
     }
-    let attrs = &mut written.attributes;
-    attrs.insert("luxcheck:units".into(), "cd/m^2 (absolute luminance)".into());
-    attrs.insert("luxcheck:method".into(), calibration.method.name().into());
-    attrs.insert("luxcheck:lux".into(), format!("{}", calibration.lux));
-    attrs.insert("luxcheck:scale".into(), format!("{}", calibration.scale));
-    attrs.insert(
-        "luxcheck:illuminance_before".into(),
-        format!("{}", calibration.illuminance_before),
-    );
-    attrs.insert("luxcheck:source_file".into(), file.display().to_string());
-    attrs.insert("luxcheck:version".into(), env!("CARGO_PKG_VERSION").into());
-    attrs.insert(
-        "luxcheck:calibration".into(),
-        "Lagarde 2016: RGB_abs = RGB * lux / E_v(RGB)".into(),
-    );
+    written.attributes.extend(calibration.attributes(&file.display().to_string()));
 
     write_exr(&output, &written, sample)?;
     // Illuminance of exactly what was stored (half rounding included).

@@ -8,8 +8,8 @@ use serde::Serialize;
 
 use super::{Global, Outcome};
 use crate::image::{open_row_stream, read_image, Image};
-use crate::photometry::hemisphere::{illuminance_from_row_sums, row_luminance_sum, upper_hemisphere_illuminance};
-use crate::photometry::{Colourspace, IlluminanceMethod, PhotometryError};
+use crate::photometry::hemisphere::{streamed_illuminance, upper_hemisphere_illuminance};
+use crate::photometry::{Colourspace, IlluminanceMethod};
 
 /// Arguments of `luxcheck illuminance`.
 #[derive(Debug, clap::Args)]
@@ -77,85 +77,29 @@ pub(crate) fn error_context(file: &Path, method: IlluminanceMethod) -> String {
     format!("{}{hint}", file.display())
 }
 
-/// E_v of a scanline OpenEXR file streamed block by block ([`crate::image::exr::ExrRows`]):
-/// only the blocks holding rows of non-zero weight are read, each row reduced with
-/// [`row_luminance_sum`] and the rows weighted with [`illuminance_from_row_sums`], so the
-/// value is bit for bit that of [`upper_hemisphere_illuminance`] on the whole image (Lagarde
-/// 2016 / exact band quadrature) at a few blocks of memory.
-///
-/// `Ok(None)` when the file is not a scanline EXR, or when streaming met anything the
-/// in-memory path reports (a non-finite pixel in an integrated row, a decode error): the
-/// caller then reads the whole image, which gives its usual error naming the file. Rows of
-/// zero weight (the lower hemisphere) are neither read nor checked.
-pub fn streamed_illuminance(
-    file: &Path,
-    colourspace: Option<&str>,
-    method: IlluminanceMethod,
-) -> anyhow::Result<Option<IlluminanceReport>> {
+/// The illuminance report of `file`, streamed when it is a scanline OpenEXR file
+/// ([`streamed_illuminance`]: only the blocks of rows above the horizon are read), the whole
+/// image read otherwise or when streaming met anything the in-memory path reports (a
+/// non-finite pixel, a decode error), which then names the problem and the file.
+pub fn illuminance_report(file: &Path, colourspace: Option<&str>, method: IlluminanceMethod) -> anyhow::Result<IlluminanceReport> {
     let override_cs = colourspace
-        .map(|name| {
-            name.parse::<Colourspace>()
-                .with_context(|| format!("{}: --colourspace", file.display()))
-        })
+        .map(|name| name.parse::<Colourspace>().with_context(|| format!("{}: --colourspace", file.display())))
         .transpose()?;
-    let Ok(Some(rows)) = open_row_stream(file) else {
-        return Ok(None);
-    };
-    let (width, height) = (rows.width(), rows.height());
-    if method.requires_equirectangular() && width != 2 * height {
-        let error = PhotometryError::NotEquirectangular {
-            method: method.name(),
-            width,
-            height,
-        };
-        return Err(anyhow::Error::new(error).context(error_context(file, method)));
+    if let Ok(Some(rows)) = open_row_stream(file) {
+        let colourspace = override_cs.unwrap_or(rows.colourspace());
+        let streamed = streamed_illuminance(&rows, colourspace.luminance_weights(), method).with_context(|| error_context(file, method))?;
+        if let Some(illuminance_lux) = streamed {
+            return Ok(IlluminanceReport { file: file.to_path_buf(), method, colourspace, width: rows.width(), height: rows.height(), illuminance_lux });
+        }
     }
-    let colourspace = override_cs.unwrap_or(rows.colourspace());
-    let weights = colourspace.luminance_weights();
-    let row_weights = method.row_weights(height, width);
-    let wanted: Vec<bool> = row_weights.iter().map(|&w| w != 0.0).collect();
-    let mut sums = vec![0.0f64; height];
-    let mut all_finite = true;
-    let streamed = rows.for_each_row(&wanted, |y, rgb| {
-        let s = row_luminance_sum(rgb, weights);
-        all_finite &= s.is_finite();
-        sums[y] = s;
-    });
-    if streamed.is_err() || !all_finite {
-        return Ok(None);
-    }
-    let illuminance_lux = illuminance_from_row_sums(&sums, &row_weights);
-    if !illuminance_lux.is_finite() {
-        return Ok(None);
-    }
-    Ok(Some(IlluminanceReport {
-        file: file.to_path_buf(),
-        method,
-        colourspace,
-        width,
-        height,
-        illuminance_lux,
-    }))
+    let image = load_panorama(file, colourspace)?;
+    let illuminance_lux = illuminance_of(file, &image, method)?;
+    Ok(IlluminanceReport { file: file.to_path_buf(), method, colourspace: image.colourspace, width: image.width(), height: image.height(), illuminance_lux })
 }
 
-/// Runs `luxcheck illuminance`: streamed for scanline OpenEXR files
-/// ([`streamed_illuminance`]), the whole image read otherwise.
+/// Runs `luxcheck illuminance` ([`illuminance_report`]).
 pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
-    let report = match streamed_illuminance(&args.file, args.colourspace.as_deref(), args.method)? {
-        Some(report) => report,
-        None => {
-            let image = load_panorama(&args.file, args.colourspace.as_deref())?;
-            let illuminance_lux = illuminance_of(&args.file, &image, args.method)?;
-            IlluminanceReport {
-                file: args.file.clone(),
-                method: args.method,
-                colourspace: image.colourspace,
-                width: image.width(),
-                height: image.height(),
-                illuminance_lux,
-            }
-        }
-    };
+    let report = illuminance_report(&args.file, args.colourspace.as_deref(), args.method)?;
     let human = format!(
         "{}: upper-hemisphere illuminance {} lx\n  method {}, colourspace {}, {}×{} pixels",
         report.file.display(),

@@ -439,6 +439,21 @@ pub struct ExrRows {
     colourspace: Colourspace,
 }
 
+/// Streams a scanline EXR's rows into the illuminance integrator
+/// ([`crate::photometry::hemisphere::streamed_illuminance`]).
+impl crate::photometry::hemisphere::RowSource for ExrRows {
+    type Error = ImageError;
+    fn width(&self) -> usize {
+        self.width
+    }
+    fn height(&self) -> usize {
+        self.height
+    }
+    fn for_each_row(&self, wanted: &[bool], on_row: impl FnMut(usize, &[f32])) -> Result<(), ImageError> {
+        ExrRows::for_each_row(self, wanted, on_row)
+    }
+}
+
 impl ExrRows {
     /// Opens `path` for streaming when its chosen layer is stored as scanline blocks with
     /// full-resolution channels; `Ok(None)` for tiled, mip-mapped or subsampled layouts

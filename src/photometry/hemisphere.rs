@@ -279,6 +279,52 @@ pub fn upper_hemisphere_illuminance<T: Sample>(
     Ok(e)
 }
 
+/// A panorama read row by row (e.g. a scanline OpenEXR file, [`crate::image::exr::ExrRows`]):
+/// what [`streamed_illuminance`] integrates without holding the image. Implementors do the
+/// I/O; this module stays pure.
+pub trait RowSource {
+    /// Why reading failed.
+    type Error;
+    /// Width, pixels.
+    fn width(&self) -> usize;
+    /// Height, rows.
+    fn height(&self) -> usize;
+    /// Calls `on_row(y, rgb)` once for every row `y` with `wanted[y]` true (`rgb`: `width × 3`
+    /// interleaved samples), in any order; rows not wanted need not be read.
+    fn for_each_row(&self, wanted: &[bool], on_row: impl FnMut(usize, &[f32])) -> Result<(), Self::Error>;
+}
+
+/// Upper-hemisphere illuminance of a panorama streamed from `rows`: only the rows of non-zero
+/// weight are read, each reduced with [`row_luminance_sum`] and weighted with
+/// [`illuminance_from_row_sums`], so the value is bit for bit that of
+/// [`upper_hemisphere_illuminance`] on the whole image (Lagarde 2016 / exact band
+/// quadrature) at a few rows of memory.
+///
+/// Errors when the method needs a 2:1 panorama and `rows` is not one. `Ok(None)` when
+/// reading fails or an integrated row is not finite: the caller then reads the whole image,
+/// whose reader and [`upper_hemisphere_illuminance`] name the problem. Rows of zero weight
+/// (the lower hemisphere) are neither read nor checked.
+pub fn streamed_illuminance(rows: &impl RowSource, weights: [f64; 3], method: IlluminanceMethod) -> Result<Option<f64>, PhotometryError> {
+    let (width, height) = (rows.width(), rows.height());
+    if method.requires_equirectangular() && width != 2 * height {
+        return Err(PhotometryError::NotEquirectangular { method: method.name(), width, height });
+    }
+    let row_weights = method.row_weights(height, width);
+    let wanted: Vec<bool> = row_weights.iter().map(|&w| w != 0.0).collect();
+    let mut sums = vec![0.0f64; height];
+    let mut all_finite = true;
+    let streamed = rows.for_each_row(&wanted, |y, rgb| {
+        let s = row_luminance_sum(rgb, weights);
+        all_finite &= s.is_finite();
+        sums[y] = s;
+    });
+    if streamed.is_err() || !all_finite {
+        return Ok(None);
+    }
+    let e = illuminance_from_row_sums(&sums, &row_weights);
+    Ok(e.is_finite().then_some(e))
+}
+
 /// The first NaN/infinite pixel in rows with non-zero weight, if any.
 fn first_non_finite<T: Sample>(rgb: ArrayView3<'_, T>, row_weights: &[f64]) -> Option<PhotometryError> {
     rgb.indexed_iter()
@@ -302,6 +348,27 @@ pub struct Calibration {
     pub lux: f64,
     /// Factor applied to every pixel: `lux / illuminance_before`.
     pub scale: f64,
+}
+
+impl Calibration {
+    /// The provenance a calibrated image records (as EXR string attributes): units, method,
+    /// lux, scale, the illuminance before, the source file's name, luxcheck's version and the
+    /// formula.
+    pub fn attributes(&self, source_file: &str) -> Vec<(String, String)> {
+        [
+            ("luxcheck:units", "cd/m^2 (absolute luminance)".to_string()),
+            ("luxcheck:method", self.method.name().to_string()),
+            ("luxcheck:lux", format!("{}", self.lux)),
+            ("luxcheck:scale", format!("{}", self.scale)),
+            ("luxcheck:illuminance_before", format!("{}", self.illuminance_before)),
+            ("luxcheck:source_file", source_file.to_string()),
+            ("luxcheck:version", env!("CARGO_PKG_VERSION").to_string()),
+            ("luxcheck:calibration", "Lagarde 2016: RGB_abs = RGB * lux / E_v(RGB)".to_string()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
 }
 
 /// Scale factor that makes the panorama's upper-hemisphere illuminance equal `lux`:
