@@ -1,15 +1,14 @@
 //! `luxcheck sweep`: stability and speed-vs-accuracy sweeps of the illuminance methods on
 //! analytic scenes; writes CSV, PNG + SVG charts and `findings.md` into `-o DIR`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use serde::Serialize;
 
 use super::{Global, Outcome};
 use crate::report::chart::{Chart, Legend, Scale, Series};
-use crate::synth::sweep::{findings_markdown, speed_accuracy_sweep, stability_sweeps, SpeedRow, SweepConfig, SweepRow, FAIL_THRESHOLD};
-use crate::util::atomic_write_bytes;
+use crate::synth::sweep::{failures_by_method, speed_accuracy_sweep, stability_sweeps, write_findings, write_sweep_csv, SpeedRow, SweepConfig, SweepRow, FAIL_THRESHOLD};
 
 /// Arguments of `luxcheck sweep`.
 #[derive(Debug, clap::Args)]
@@ -44,24 +43,11 @@ struct Report {
 const DISPLAY_FLOOR: f64 = 1e-16;
 
 fn abs_err(e: f64) -> f64 {
-    if e.is_finite() {
-        e.abs().max(DISPLAY_FLOOR)
-    } else {
-        e
-    }
+    if e.is_finite() { e.abs().max(DISPLAY_FLOOR) } else { e }
 }
 
-fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).with_context(|| format!("{}: serialising a row", path.display()))?;
-    }
-    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    atomic_write_bytes(path, &bytes).with_context(|| format!("writing {}", path.display()))
-}
-
-/// One series per method of the selected rows, x from `x`, y = |relative error|.
-fn error_chart(title: &str, x_label: &str, rows: &[&SweepRow], x: impl Fn(&SweepRow) -> f64, x_scale: Scale, legend: Legend) -> Chart {
+/// One series per method of the selected rows, x = the swept value, y = |relative error|.
+fn error_chart(title: &str, x_label: &str, rows: &[&SweepRow], x_scale: Scale, legend: Legend) -> Chart {
     let mut methods: Vec<String> = Vec::new();
     for r in rows {
         if !methods.contains(&r.method) {
@@ -74,7 +60,7 @@ fn error_chart(title: &str, x_label: &str, rows: &[&SweepRow], x: impl Fn(&Sweep
         .threshold(FAIL_THRESHOLD, "1 % (fail)")
         .legend(legend);
     for m in methods {
-        let pts = rows.iter().filter(|r| r.method == m).map(|r| (x(r), abs_err(r.relative_error))).collect();
+        let pts = rows.iter().filter(|r| r.method == m).map(|r| (r.value, abs_err(r.relative_error))).collect();
         chart = chart.series(Series::line(m, pts));
     }
     chart
@@ -100,37 +86,23 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
 
     progress("writing CSV, charts and findings");
     let out = &args.output;
-    let mut files = Vec::new();
-    write_csv(&out.join("stability.csv"), &rows)?;
-    files.push("stability.csv".to_string());
-    if !speed.is_empty() {
-        write_csv(&out.join("speed_accuracy.csv"), &speed)?;
-        files.push("speed_accuracy.csv".into());
-    }
+    let mut files = write_sweep_csv(out, &rows, &speed)?;
 
+    let pick = |sweep: &str, keep: &dyn Fn(&SweepRow) -> bool| -> Vec<&SweepRow> { rows.iter().filter(|r| r.sweep == sweep && keep(r)).collect() };
     let mut charts: Vec<(String, Chart)> = Vec::new();
     let mut scenes: Vec<String> = rows.iter().filter(|r| r.sweep == "size").map(|r| r.scene.clone()).collect();
     scenes.dedup();
     for scene in scenes {
-        let sel: Vec<&SweepRow> = rows.iter().filter(|r| r.sweep == "size" && r.scene == scene).collect();
-        charts.push((
-            format!("error_vs_height_{}", scene.replace('-', "_")),
-            error_chart(&format!("{scene} sky: error vs panorama height"), "panorama height (rows)", &sel, |r| r.value, Scale::Log10, Legend::LowerLeft),
-        ));
+        let chart = error_chart(&format!("{scene} sky: error vs panorama height"), "panorama height (rows)", &pick("size", &|r| r.scene == scene), Scale::Log10, Legend::LowerLeft);
+        charts.push((format!("error_vs_height_{}", scene.replace('-', "_")), chart));
     }
-    let sel: Vec<&SweepRow> = rows.iter().filter(|r| r.sweep == "sun_size").collect();
-    charts.push(("error_vs_sun_size".into(), error_chart("sun + sky, h = 1024: error vs sun radius", "sun angular radius (°)", &sel, |r| r.value, Scale::Log10, Legend::LowerRight)));
+    charts.push(("error_vs_sun_size".into(), error_chart("sun + sky, h = 1024: error vs sun radius", "sun angular radius (°)", &pick("sun_size", &|_| true), Scale::Log10, Legend::LowerRight)));
     for h in [1024usize, 1025] {
-        let sel: Vec<&SweepRow> = rows.iter().filter(|r| r.sweep == "sun_elevation" && r.height == h).collect();
-        charts.push((
-            format!("error_vs_sun_elevation_h{h}"),
-            error_chart(&format!("sun + sky, h = {h}: error vs sun elevation"), "sun elevation (°)", &sel, |r| r.value, Scale::Linear, Legend::LowerRight),
-        ));
+        let chart = error_chart(&format!("sun + sky, h = {h}: error vs sun elevation"), "sun elevation (°)", &pick("sun_elevation", &|r| r.height == h), Scale::Linear, Legend::LowerRight);
+        charts.push((format!("error_vs_sun_elevation_h{h}"), chart));
     }
-    let sel: Vec<&SweepRow> = rows.iter().filter(|r| r.sweep == "noise").collect();
-    charts.push(("error_vs_noise".into(), error_chart("gradient sky, h = 256: error vs pixel noise", "relative noise σ per pixel", &sel, |r| r.value, Scale::Linear, Legend::LowerRight)));
-    let sel: Vec<&SweepRow> = rows.iter().filter(|r| r.sweep == "clipping").collect();
-    charts.push(("error_vs_clipping".into(), error_chart("sun + sky, h = 512: error vs HDRI clipping", "clip plateau (cd/m²; unclipped not drawn)", &sel, |r| r.value, Scale::Log10, Legend::LowerLeft)));
+    charts.push(("error_vs_noise".into(), error_chart("gradient sky, h = 256: error vs pixel noise", "relative noise σ per pixel", &pick("noise", &|_| true), Scale::Linear, Legend::LowerRight)));
+    charts.push(("error_vs_clipping".into(), error_chart("sun + sky, h = 512: error vs HDRI clipping", "clip plateau (cd/m²; unclipped not drawn)", &pick("clipping", &|_| true), Scale::Log10, Legend::LowerLeft)));
     if !speed.is_empty() {
         let mut chart = Chart::new("speed vs accuracy (sun + sky; points = heights)", "median time per evaluation (s)", "|relative error| of E")
             .x_scale(Scale::Log10)
@@ -151,20 +123,13 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
         files.push(format!("{stem}.png"));
         files.push(format!("{stem}.svg"));
     }
-    let findings = findings_markdown(&rows, &speed);
-    atomic_write_bytes(&out.join("findings.md"), findings.as_bytes()).with_context(|| format!("writing {}", out.join("findings.md").display()))?;
-    files.push("findings.md".into());
-
-    let mut failures_by_method = std::collections::BTreeMap::new();
-    for r in rows.iter().filter(|r| r.fails) {
-        *failures_by_method.entry(r.method.clone()).or_insert(0) += 1;
-    }
+    files.push(write_findings(out, &rows, &speed)?);
     let report = Report {
         output: out.clone(),
         config,
         stability_rows: rows.len(),
         failures: rows.iter().filter(|r| r.fails).count(),
-        failures_by_method,
+        failures_by_method: failures_by_method(&rows),
         speed_rows: speed.len(),
         files,
         seconds: start.elapsed().as_secs_f64(),

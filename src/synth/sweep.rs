@@ -475,6 +475,46 @@ pub fn stability_sweeps(config: &SweepConfig, progress: &dyn Fn(&str)) -> Result
     Ok(rows)
 }
 
+/// Writes the sweep's tables into `dir`: `stability.csv` (one [`SweepRow`] a line) and, when
+/// timed, `speed_accuracy.csv` ([`SpeedRow`]), atomically. Returns the names written.
+pub fn write_sweep_csv(dir: &std::path::Path, rows: &[SweepRow], speed: &[SpeedRow]) -> Result<Vec<String>, SynthError> {
+    write_csv(&dir.join("stability.csv"), rows)?;
+    let mut files = vec!["stability.csv".to_string()];
+    if !speed.is_empty() {
+        write_csv(&dir.join("speed_accuracy.csv"), speed)?;
+        files.push("speed_accuracy.csv".into());
+    }
+    Ok(files)
+}
+
+/// Writes [`findings_markdown`] as `findings.md` into `dir`, atomically; returns its name.
+pub fn write_findings(dir: &std::path::Path, rows: &[SweepRow], speed: &[SpeedRow]) -> Result<String, SynthError> {
+    let path = dir.join("findings.md");
+    crate::util::atomic_write_bytes(&path, findings_markdown(rows, speed).as_bytes())
+        .map_err(|e| SynthError::File { path, message: format!("cannot write: {e}") })?;
+    Ok("findings.md".into())
+}
+
+/// How many stability rows fail ([`FAIL_THRESHOLD`]) per method.
+pub fn failures_by_method(rows: &[SweepRow]) -> std::collections::BTreeMap<String, usize> {
+    let mut failures = std::collections::BTreeMap::new();
+    for r in rows.iter().filter(|r| r.fails) {
+        *failures.entry(r.method.clone()).or_insert(0) += 1;
+    }
+    failures
+}
+
+fn write_csv<T: Serialize>(path: &std::path::Path, rows: &[T]) -> Result<(), SynthError> {
+    let failed = |message: String| SynthError::File { path: path.to_path_buf(), message };
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| failed(format!("serialising a row: {e}")))?;
+    }
+    let bytes = w.into_inner().map_err(|e| failed(e.to_string()))?;
+    crate::util::atomic_write_bytes(path, &bytes).map_err(|e| failed(format!("cannot write: {e}")))
+}
+
+
 /// A markdown summary of where each method failed and why, with the numbers behind the
 /// expected findings (lagarde2016's ~1/h bias and horizon row, point-sampled suns).
 pub fn findings_markdown(rows: &[SweepRow], speed: &[SpeedRow]) -> String {
