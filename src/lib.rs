@@ -22,6 +22,7 @@ pub mod journal;
 pub mod lens;
 pub mod manifest;
 pub mod merge;
+pub mod numeric;
 pub mod photometry;
 pub mod raw;
 pub mod report;
