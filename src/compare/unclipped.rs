@@ -193,19 +193,9 @@ pub fn unclipped_scale(
     evidence
 }
 
-/// Weighted median of (value, weight) pairs: the smallest value whose cumulative weight
-/// reaches half the total.
+/// Weighted median ([`crate::numeric::weighted_median`]); NaN when there is none.
 fn weighted_median(pairs: &mut [(f64, f64)]) -> f64 {
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let half = 0.5 * pairs.iter().map(|p| p.1).sum::<f64>();
-    let mut acc = 0.0;
-    for &(v, wt) in pairs.iter() {
-        acc += wt;
-        if acc >= half {
-            return v;
-        }
-    }
-    f64::NAN
+    crate::numeric::weighted_median(pairs).unwrap_or(f64::NAN)
 }
 
 /// The robust ratio over tiles of (ln(Σpred/Σraw), pixel count), with a percentile tile

@@ -361,12 +361,11 @@ fn comparable_channels(pred: &Array3<f64>, raw: &Array3<f64>, valid: &Array2<boo
 /// The budget's seed for one row: the run seed mixed with the capture id (FNV-1a), the frame
 /// and the method, so rows are independent and reproducible whatever the thread count.
 fn mix_seed(seed: u64, id: &str, frame: usize, method: usize) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ seed;
-    for b in id.bytes().chain(frame.to_le_bytes()).chain(method.to_le_bytes()) {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
+    let mut h = crate::numeric::Fnv64::from_state(crate::numeric::Fnv64::new().finish() ^ seed);
+    h.write(id.as_bytes());
+    h.write(&frame.to_le_bytes());
+    h.write(&method.to_le_bytes());
+    h.finish()
 }
 
 /// Keeps pixels whose four neighbours are valid too: a pixel on the edge of the view (a

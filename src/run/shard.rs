@@ -3,7 +3,7 @@
 //! array task or a Kubernetes indexed Job). Also the input-set fingerprint that
 //! `merge-results` compares across shards.
 
-use crate::journal::Fnv64;
+use crate::numeric::Fnv64;
 
 /// The `--shard` value: an explicit `I/N`, or `auto` (from the scheduler's environment).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
