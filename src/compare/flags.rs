@@ -111,7 +111,7 @@ impl FlagKind {
         match self {
             Self::SunUnresolved => "A small, very bright source (usually the sun) carries much of the panorama's illuminance but covers few pixels: its energy depends on how the HDRI sampled and merged it, and reprojection into the frame redistributes it.",
             Self::ClippedHdri => "The panorama's brightest pixels share one value: the bracket did not capture the source unclipped, so calibration to the meter scales the rest of the scene up to make up the missing energy and the prediction comes out too bright.",
-            Self::NdFlatField => "The prediction/raw ratio changes with distance from the frame centre: an ND filter's flat-field error, or lens falloff the constant-q model does not include.",
+            Self::NdFlatField => "The prediction/raw ratio changes with distance from the frame centre: an ND filter's flat-field error, or lens falloff the constant-q model does not include. The evidence says how much of the ratio map the radial trend explains; when it explains less than half, the map has other structure and a misaligned view or a wrong lens is the likelier cause.",
             Self::MeterPrecision => "The disagreement is within the meter class's stated precision: the meter alone can explain it.",
             Self::LensDefaultsUsed => "Lens transmission T, vignetting f_v and off-axis angle θ are ISO 12232 defaults (0.9, 0.98, 10°), not measured for this lens; real lenses differ by several percent.",
             Self::ExifMissing => "An exposure setting was missing from the raw file's EXIF and came from the manifest instead.",
@@ -706,13 +706,17 @@ mod tests {
 
     #[test]
     fn a_shift_at_the_edge_of_the_search_is_reported_as_a_bound() {
-        // The prediction is the scene moved by 5 px; the search reaches 3: the best shift is at
-        // its edge, and the evidence says the offset is at least that.
-        let (h, w) = (40usize, 50usize);
-        let scene = |y: f64, x: f64| (0.9 * x).sin() + (0.7 * y).cos() + (0.5 * (x + y)).sin();
+        // The prediction is the scene moved by 5 px; the search reaches 3. The texture's periods
+        // (14–20 px) exceed twice the distance from the true shift to the far edge of the search,
+        // so the residual falls monotonically towards the true shift: the best x shift is at the
+        // search's edge (−3; a numpy replica of the search gives (−3, −1), gain 80 %), and the
+        // evidence says the offset is at least that.
+        let (h, w) = (48usize, 64usize);
+        let scene = |y: f64, x: f64| (x / 2.3).sin() + (x / 3.1 + y / 5.0).sin() + (y / 2.9).cos();
         let raw = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64, x as f64));
         let far = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64, x as f64 + 5.0));
         let f = misaligned(far.view(), raw.view(), 3, 0.05, 1.0).unwrap();
+        assert!(f.evidence.contains("shifted by (-3, "), "{}", f.evidence);
         assert!(f.evidence.contains("edge of the ±3 px search"), "{}", f.evidence);
         let near = Array2::from_shape_fn((h, w), |(y, x)| scene(y as f64, x as f64 + 1.0));
         let f = misaligned(near.view(), raw.view(), 3, 0.2, 1.0).unwrap();

@@ -505,25 +505,26 @@ mod tests {
     #[test]
     fn evidence_counts_outside_saturated_and_dark_pixels_apart() {
         // A 100×100 frame whose valid pixels are a disc of radius 40 (an image circle); inside
-        // it a 10-row band is saturated in both frames and the 10 rows below it are dark
-        // (below the noise floor); the rest is a 14 % bias. Every count is checked against
-        // a direct count of the masks.
+        // it a 20-row band through the centre is saturated in both frames and rows 20–29 are
+        // dark (below the noise floor); the rest is a 14 % bias, so the clipped ratio reads
+        // ≈ 1.05 while the comparable pixels say 1.14. Every count is checked against a direct
+        // count of the masks.
         let (h, w) = (100usize, 100usize);
         let inside = |y: usize, x: usize| (y as f64 + 0.5 - 50.0).powi(2) + (x as f64 + 0.5 - 50.0).powi(2) <= 1600.0;
         let valid = Array2::from_shape_fn((h, w), |(y, x)| inside(y, x));
         let raw = Array2::from_shape_fn((h, w), |(y, _)| match y {
-            10..=19 => 1.0,
+            40..=59 => 1.0,
             20..=29 => 1e-6,
             _ => 0.3,
         });
-        let pred = Array2::from_shape_fn((h, w), |(y, x)| if (10..=19).contains(&y) { 1.0 } else { 1.14 * raw[(y, x)] });
+        let pred = Array2::from_shape_fn((h, w), |(y, x)| if (40..=59).contains(&y) { 1.0 } else { 1.14 * raw[(y, x)] });
         let (ps, rs) = (pred.mapv(|v| v >= 1.0), raw.mapv(|v| v >= 1.0));
         let opts = CompareOptions::default();
         assert!(1.14e-6 < opts.noise_floor, "the dark rows must be below the floor");
         let m = super::super::compare_frames(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &opts).unwrap();
         let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &opts);
         let count = |f: &dyn Fn(usize, usize) -> bool| (0..h).flat_map(|y| (0..w).map(move |x| (y, x))).filter(|&(y, x)| inside(y, x) && f(y, x)).count();
-        let (sat, dark) = (count(&|y, _| (10..=19).contains(&y)), count(&|y, _| (20..=29).contains(&y)));
+        let (sat, dark) = (count(&|y, _| (40..=59).contains(&y)), count(&|y, _| (20..=29).contains(&y)));
         let n_valid = count(&|_, _| true);
         assert_eq!((u.n_pixels, u.n_valid, u.n_saturated, u.n_dark, u.n_unclipped), (h * w, n_valid, sat, dark, n_valid - sat - dark));
         assert_eq!(u.n_valid, m.n_valid);

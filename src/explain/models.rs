@@ -638,8 +638,11 @@ pub fn identifiability(jtj: &[Vec<f64>], free: &[usize], obs: &[TileObservation]
         let terms = slots_to_terms(free);
         return (None, Some(NotIdentifiable { reason: format!("{} have no effect on any usable tile observation", term_list(&terms)), terms, condition: None }));
     }
-    // A term whose column is zero (no effect anywhere) is rank-deficient on its own.
-    let dead: Vec<usize> = (0..k).filter(|&i| !(jtj[i][i] > RANK_TOLERANCE * max_diag)).collect();
+    // A term whose column is zero (no effect anywhere) is rank-deficient on its own. The test
+    // is absolute: the diagonals carry each term's own units (a flare column can be 10⁶ × the
+    // scale's), so a small diagonal beside a large one says nothing; the scaled eigenvalues
+    // below judge near-dependence without units.
+    let dead: Vec<usize> = (0..k).filter(|&i| !(jtj[i][i] > 0.0 && jtj[i][i].is_finite())).collect();
     if !dead.is_empty() {
         let terms = slots_to_terms(&dead.iter().map(|&i| free[i]).collect::<Vec<_>>());
         let why: Vec<String> = terms.iter().map(|&t| covariate_spread(t, obs)).collect();
@@ -701,7 +704,7 @@ fn covariate_spread(term: Term, obs: &[TileObservation]) -> String {
         obs.iter().map(f).filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
     };
     match term {
-        Term::Scale => "scale is constant by definition".to_string(),
+        Term::Scale => "the scale multiplies every observation alike".to_string(),
         Term::Cos4 => {
             let (lo, hi) = range(&|o| o.ln_cos4);
             format!("ln cos⁴θ spans only {lo:.4}…{hi:.4} over them, so the cos4 falloff acts like a scale or a radial term")
