@@ -79,7 +79,8 @@ fn zero_saturated_pixels_never_raise_saturation_masks_error_and_the_disagreement
                 let e = flag(&r, "scale_disagrees").unwrap_or_else(|| panic!("the worse unclipped tier is unexplained: {}", r["flags"]));
                 assert!(e.contains("not because of saturation") && e.contains(" 0 saturated in either frame"), "{e}");
                 assert!(!e.contains("ND filter") && !e.contains("shorten the exposure"), "exposure advice without saturation: {e}");
-                assert!(e.contains("of 38400 pixels are comparable"), "counts over the 240×160 frame: {e}");
+                // The 240×160 sensor develops (superpixel demosaic) to a 120×80 frame.
+                assert!(e.contains("of 9600 pixels are comparable"), "counts over the developed 120×80 frame: {e}");
             } else {
                 assert!(flag(&r, "scale_disagrees").is_none(), "{}", r["flags"]);
             }
