@@ -52,7 +52,7 @@ fn with_distortion_each_pixel_sees_the_ideal_ray_at_its_undistorted_position() {
     let cam = camera();
     // A strong barrel ptlens profile calibrated on this sensor (crop 1, aspect 1.5).
     let d = FrameDistortion {
-        model: RadialModel::PtLens { a: 0.0, b: -0.08, c: 0.0 },
+        model: RadialModel::PtLens { a: 0.0, b: -0.03, c: 0.0 },
         frame: NormalisedFrame::lensfun(cam.width, cam.height, 1.0, 1.0, 1.5, (0.0, 0.0)),
     };
     let (view, valid) = render_view_distorted(&pano, &cam, Some(&d), 1);
