@@ -19,17 +19,21 @@ Rows (each with its tolerance):
    counted where lensfunpy's best score is unique.
 4. **focal ranges** – every lens's min/max focal length (given, or guessed from the name and
    calibrations as lensfun's GuessParameters does) equals lensfunpy's (float32 rounding).
-5. **vignetting** – the pa factor at every pixel of a grid, for several lenses, focal lengths,
-   f-numbers and distances (calibrated points and ones that need interpolation in focal
-   length, f-number and distance), on the calibration camera's crop and on other crops and
-   aspect ratios: lensfun's factor is read back from ``apply_color_modification`` on a float64
-   image of ones with ``reverse=True`` (which multiplies by the factor). Tolerance: 1e-6
-   relative (lensfun evaluates in float32: ~1e-7).
-6. **distortion** – the distorted coordinates of every grid pixel: lensfun's
-   ``apply_geometry_distortion`` with ``reverse=False`` (correction: for each corrected pixel
-   the position in the distorted original, i.e. the forward model r_d(r_u)), ``scale=1``.
-   lensfun's pixel centres are integers, luxcheck's half integers (converted here).
-   Tolerance: 1e-3 px (float32 coordinates of ~1000 px hold ~1e-4 px).
+5. **vignetting** – the interpolated pa terms equal lensfun's ``interpolate_vignetting`` to
+   1e-6, and the factor at every pixel of a grid (several lenses, focal lengths, f-numbers,
+   distances, calibrated points and ones that need interpolation, on the calibration crop and
+   on other crops and aspect ratios) equals lensfun's, read back from
+   ``apply_color_modification`` on a float64 image of ones with ``reverse=True``, to 2e-5
+   relative: lensfun steps x and r² incrementally in float32 along rows and down columns, so
+   its own factor drifts by ~1e-5 over 600 pixels (measured).
+6. **distortion** – the interpolated terms equal ``interpolate_distortion``'s to 1e-6, and the
+   distorted coordinates of every grid pixel equal lensfun's ``apply_geometry_distortion``
+   (``reverse=False``: for each corrected pixel its position in the distorted original, i.e.
+   the forward model r_d(r_u); ``scale=1``; lensfun's pixel centres are integers, luxcheck's
+   half integers) to 1e-3 px for poly3/poly5 and 0.2 px for ptlens (lensfun's SSE ptlens
+   takes r = rcp(rsqrt(r²)), 12-bit approximations). KNOWN FAILURE, unresolved: lensfunpy
+   1.18.0 displaces pixels by exactly twice lensfun's documented model (see
+   docs/reference/lenses.md).
 7. **undistort** – luxcheck's inverse returns each point it distorted to 1e-6 px.
 
 Exit status 0 when every row passes. Outside CI a missing database or lensfunpy is a skip
@@ -322,11 +326,12 @@ def main() -> int:
     # evaluations' interpolation depends on them and is checked below).
 
     # 5/6/7. vignetting and distortion
-    vmax, vpts, dmax, dpts, rmax = 0.0, 0, 0.0, 0, 0.0
+    vmax, vpts, vtmax, dtmax, rmax = 0.0, 0, 0.0, 0.0, 0.0
+    dmax = {}  # per model: max coordinate error, points
     vnone = dnone = 0
     per_lens = {}
     for (lens, why, crop, w, h, f, n, d, xs, ys), ev in zip(meta, ans["evaluations"]):
-        key = f"{lens.maker} {lens.model} (crop {lens.crop_factor:.3g})"
+        key = f"{lens.maker} {lens.model} (crop {lens.crop_factor:.4g})"
         stats = per_lens.setdefault(key, {"why": why, "vig": 0.0, "dist": 0.0, "points": 0})
         ix, iy = np.array(xs), np.array(ys)
         lf_v = lensfun_vignetting(lens, crop, w, h, f, n, d)
@@ -334,9 +339,10 @@ def main() -> int:
         if (lf_v is None) != (ours_v is None):
             row(f"vignetting_presence {key} f={f:.4g} N={n:.3g} d={d:.3g}", False, f"lensfun {'none' if lf_v is None else 'profile'}, luxcheck {'none' if ours_v is None else 'profile'}")
         elif lf_v is not None:
+            lt = np.array(lens.interpolate_vignetting(f, n, d).terms, dtype=np.float64)
+            vtmax = max(vtmax, float(np.abs(np.array(ev["vignetting_terms"]) - lt).max() / max(1.0, np.abs(lt).max())))
             ref = lf_v[np.ix_(iy, ix)].ravel()
-            got = np.array(ours_v)
-            rel = np.abs(got / ref - 1.0)
+            rel = np.abs(np.array(ours_v) / ref - 1.0)
             vmax = max(vmax, float(rel.max()))
             stats["vig"] = max(stats["vig"], float(rel.max()))
             vpts += rel.size
@@ -347,12 +353,14 @@ def main() -> int:
         if (lf_d is None) != (ours_d is None):
             row(f"distortion_presence {key} f={f:.4g}", False, f"lensfun {'none' if lf_d is None else 'profile'}, luxcheck {'none' if ours_d is None else 'profile'}")
         elif lf_d is not None:
+            ld = lens.interpolate_distortion(f)
+            dtmax = max(dtmax, float(np.abs(np.array(ev["distortion_terms"]) - np.array(ld.terms, dtype=np.float64)).max()))
             ref = lf_d[np.ix_(iy, ix)].reshape(-1, 2).astype(np.float64) + 0.5
-            got = np.array(ours_d)
-            err = np.abs(got - ref).max(axis=1)
-            dmax = max(dmax, float(err.max()))
+            err = np.abs(np.array(ours_d) - ref).max(axis=1)
+            m = ev["distortion_model"]
+            e0, p0 = dmax.get(m, (0.0, 0))
+            dmax[m] = (max(e0, float(err.max())), p0 + err.size)
             stats["dist"] = max(stats["dist"], float(err.max()))
-            dpts += err.size
             rt = np.array([p if p is not None else [np.nan, np.nan] for p in ev["roundtrip"]])
             pts = np.array([[x + 0.5, y + 0.5] for y in ys for x in xs])
             rmax = max(rmax, float(np.nanmax(np.abs(rt - pts))) if np.isfinite(rt).all() else float("inf"))
@@ -362,9 +370,18 @@ def main() -> int:
 
     for k, s in per_lens.items():
         print(f"     {k} [{s['why']}]: vignetting max rel {s['vig']:.2e}, distortion max {s['dist']:.2e} px, {s['points']} points")
-    row("vignetting", vpts > 0 and vmax <= 1e-6, f"max relative error {vmax:.3e} over {vpts} points (tolerance 1e-6); {vnone} settings without a profile on both sides")
-    row("distortion", dpts > 0 and dmax <= 1e-3, f"max coordinate error {dmax:.3e} px over {dpts} points (tolerance 1e-3 px); {dnone} settings without a profile on both sides")
-    row("undistort_roundtrip", dpts > 0 and rmax <= 1e-6, f"max |undistort(distort(p)) − p| = {rmax:.3e} px (tolerance 1e-6 px)")
+    row("vignetting_terms", vpts > 0 and vtmax <= 1e-6, f"interpolated k1..k3 vs lensfun's InterpolateVignetting: max {vtmax:.3e} (tolerance 1e-6: float32 storage)")
+    # lensfun's ModifyColor_Vignetting_PA steps x and r² incrementally in float32 along each
+    # row (and y down the rows), so its own factor drifts by ~1e-5 over a 600-pixel image; the
+    # per-pixel comparison is gated there, the model itself at 1e-6 by the terms above.
+    row("vignetting", vpts > 0 and vmax <= 2e-5, f"max relative error {vmax:.3e} over {vpts} points (tolerance 2e-5: lensfun's float32 incremental r²); {vnone} settings without a profile on both sides")
+    row("distortion_terms", dtmax <= 1e-6, f"interpolated terms vs lensfun's InterpolateDistortion: max {dtmax:.3e} (tolerance 1e-6)")
+    for m, (e, npts) in sorted(dmax.items()):
+        # lensfun's SSE ptlens path takes r = rcp(rsqrt(r²)) (12-bit approximations, ~3e-4
+        # relative): its own coordinates are off by up to ~0.1 px at a 300-px radius.
+        tol = 0.2 if m == "ptlens" else 1e-3
+        row(f"distortion_{m}", npts > 0 and e <= tol, f"max coordinate error {e:.3e} px over {npts} points (tolerance {tol} px)")
+    row("undistort_roundtrip", bool(dmax) and rmax <= 1e-6, f"max |undistort(distort(p)) − p| = {rmax:.3e} px (tolerance 1e-6 px)")
     print(f"== {len(rows)} rows, {sum(r['ok'] for r in rows)} passed, in {time.time() - t0:.1f} s "
           f"(lensfunpy {lensfunpy.__version__}, lensfun {'.'.join(map(str, lensfunpy.lensfun_version[:3]))})")
     if args.json:
