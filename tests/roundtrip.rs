@@ -74,6 +74,7 @@ fn row(f: &[f64], t: &[String]) -> ResultRow {
         q: Some(next()),
         convention: Some(word()),
         sources: Some(word()),
+        lens_profile_used: Some(word()),
         clipped_ratio: Some(next()),
         log2_mean: Some(next()),
         log2_median: Some(next()),
