@@ -23,6 +23,7 @@ fn streamed_illuminance(path: &Path, method: IlluminanceMethod) -> std::result::
     Ok(e.map(|illuminance_lux| Streamed { width: rows.width(), height: rows.height(), colourspace: rows.colourspace(), illuminance_lux }))
 }
 
+#[derive(Debug)]
 struct Streamed {
     width: usize,
     height: usize,
