@@ -223,7 +223,9 @@ impl ClippedRatio {
 pub struct Contribution {
     pub input: String,
     pub description: String,
+    #[serde(with = "crate::util::float_json::number")]
     pub low: f64,
+    #[serde(with = "crate::util::float_json::number")]
     pub high: f64,
 }
 
@@ -231,17 +233,20 @@ pub struct Contribution {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
     /// 2.5 % quantile of the ratio explained by the inputs.
+    #[serde(with = "crate::util::float_json::number")]
     pub low: f64,
     /// Median.
+    #[serde(with = "crate::util::float_json::number")]
     pub median: f64,
     /// 97.5 % quantile.
+    #[serde(with = "crate::util::float_json::number")]
     pub high: f64,
     /// 2.5 % and 97.5 % quantiles of the factor F itself, i.e. of pred/raw over unsaturated
     /// pixels, which clipping does not pull towards 1: the interval the unclipped scale
     /// (`scale_unclipped`) is judged against. Equal to `low`/`high` when nothing clips.
-    #[serde(default)]
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub unclipped_low: Option<f64>,
-    #[serde(default)]
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub unclipped_high: Option<f64>,
     /// Monte Carlo samples.
     pub samples: usize,

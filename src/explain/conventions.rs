@@ -64,8 +64,10 @@ pub struct ConventionMatch {
     /// Short name, e.g. `q_0.65+missing_saturation_factor`.
     pub name: String,
     /// Its factor of pred/render.
+    #[serde(with = "crate::util::float_json::number")]
     pub factor: f64,
     /// Standard errors between the fitted scale and the factor (ln scale).
+    #[serde(with = "crate::util::float_json::number")]
     pub z: f64,
     /// What the renderer did, in its terms, with the factor.
     pub description: String,
@@ -129,6 +131,7 @@ pub struct ExposureMultiplier {
     /// Its formula.
     pub formula: String,
     /// pixel = L × this (1/cd·m⁻²).
+    #[serde(with = "crate::util::float_json::number")]
     pub multiplier: f64,
 }
 

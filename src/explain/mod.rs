@@ -27,15 +27,20 @@ pub struct Explanation {
     /// Model the AIC picks.
     pub model_aic: Option<String>,
     /// AIC and BIC of the selected model.
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub aic: Option<f64>,
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub bic: Option<f64>,
     /// Tile × channel observations (the effective n).
     pub n_observations: usize,
     /// Common residual scale of ln(raw/pred) (Huber, from the largest model).
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub sigma: Option<f64>,
     /// Design effect of the residuals' spatial correlation (n_eff = n_observations / deff).
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub design_effect: Option<f64>,
     /// Share of the discrepancy the selected model explains.
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub explained: Option<f64>,
     /// Selected model's term estimates with SE and explained share.
     pub terms: Vec<TermEstimate>,
@@ -43,9 +48,9 @@ pub struct Explanation {
     pub candidates: Vec<Candidate>,
     /// The scale-only model M0's pred/raw and its SE (whichever model was selected): the
     /// unclipped scale of the verdict rule ([`crate::compare::unclipped`]).
-    #[serde(default)]
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub m0_pred_over_raw: Option<f64>,
-    #[serde(default)]
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub m0_pred_over_raw_se: Option<f64>,
     /// Why the models could not be fitted.
     pub model_error: Option<String>,

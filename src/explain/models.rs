@@ -851,12 +851,15 @@ pub struct TermEstimate {
     /// Parameter name (`pred_over_raw`, `cos4_exponent`, `flare`, `radial_k`, `gain_r`, `gain_b`).
     pub parameter: String,
     /// Estimate.
+    #[serde(with = "crate::util::float_json::number")]
     pub estimate: f64,
     /// Standard error.
+    #[serde(with = "crate::util::float_json::number")]
     pub se: f64,
     /// Unique share: the part of the discrepancy (2 Σ ρ_H of ln(raw/pred) against perfect
     /// agreement) that dropping this term from the selected model (and refitting) gives back.
     /// Correlated terms share the rest, so the shares need not add up to the model's total.
+    #[serde(with = "crate::util::float_json::number")]
     pub explained: f64,
 }
 
@@ -865,7 +868,9 @@ pub struct TermEstimate {
 pub struct Candidate {
     pub model: String,
     pub n_params: usize,
+    #[serde(with = "crate::util::float_json::number")]
     pub aic: f64,
+    #[serde(with = "crate::util::float_json::number")]
     pub bic: f64,
 }
 
