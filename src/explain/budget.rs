@@ -256,20 +256,9 @@ pub struct Budget {
     pub contributions: Vec<Contribution>,
 }
 
-/// Quantile (type 7, linear interpolation) of sorted values.
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let h = (sorted.len() - 1) as f64 * p;
-    let (i, f) = (h.floor() as usize, h - h.floor());
-    let j = (i + 1).min(sorted.len() - 1);
-    sorted[i] + f * (sorted[j] - sorted[i])
-}
-
 fn interval(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(|a, b| a.total_cmp(b));
-    (quantile(&v, 0.025), quantile(&v, 0.5), quantile(&v, 0.975))
+    (crate::numeric::type7_quantile(&v, 0.025), crate::numeric::type7_quantile(&v, 0.5), crate::numeric::type7_quantile(&v, 0.975))
 }
 
 /// Runs the Monte Carlo: `samples` draws of every input (seeded ChaCha8), the ratio of each

@@ -108,7 +108,7 @@ pub(super) fn check_frame(capture: &Capture, pano: &Panorama, index: usize, fram
         let explained = inputs.geometry.as_ref().and_then(|g| {
             let seed = mix_seed(params.compare.seed, &capture.spec.id, index, mi);
             let warm = previous.as_ref().map(|(sel, prev_scale)| (sel, (prev_scale / scale).ln()));
-            let (explained, selection) = stages.time("explain", || explain_frame(&inputs, &pred, &comparison, g, warm, capture, frame, pano, params, seed));
+            let (explained, selection) = stages.time("explain", || explain_frame(&inputs, &pred, &comparison, g, warm, capture, pano, params, seed));
             previous = selection.map(|s| (s, scale)).or(previous.take());
             Some(explained)
         });
@@ -206,7 +206,7 @@ fn frame_flags(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameCompar
 /// Stage 4 ([`FrameExplanation`]): fits and selects the explanatory models (warm-started from
 /// the previous method's selection) and runs the uncertainty budget with `seed`.
 #[allow(clippy::too_many_arguments)]
-fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, geometry: &(Array2<f64>, Array2<f64>), warm: Option<(&Selection, f64)>, capture: &Capture, frame: &FrameSpec, pano: &Panorama, params: &RunParameters, seed: u64) -> (FrameExplanation, Option<Selection>) {
+fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, geometry: &(Array2<f64>, Array2<f64>), warm: Option<(&Selection, f64)>, capture: &Capture, pano: &Panorama, params: &RunParameters, seed: u64) -> (FrameExplanation, Option<Selection>) {
     let raw = &inputs.loaded;
     let pred_rgb = pred.rgb.as_ref().expect("the prediction keeps its channels when the explanation runs");
     let weights = pano.image.colourspace.luminance_weights();
