@@ -21,6 +21,9 @@ pub mod report;
 pub mod run;
 pub mod sweep;
 pub mod synth;
+pub mod synth_faults;
+pub mod synth_frames;
+pub mod synth_scene;
 pub mod write_test_dng;
 
 /// luxcheck — checks whether HDR captures are photometrically honest.
