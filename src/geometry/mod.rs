@@ -60,6 +60,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::image::Image;
+use crate::numeric::{matmul, matvec, matvec_transposed};
 
 mod distortion;
 mod render;
@@ -112,34 +113,8 @@ impl View {
         let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
         let rx = [[1.0, 0.0, 0.0], [0.0, cp, -sp], [0.0, sp, cp]];
         let rz = [[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]];
-        mat_mul(mat_mul(ry, rx), rz)
+        matmul(&matmul(&ry, &rx), &rz)
     }
-}
-
-fn mat_mul(a: [[f64; 3]; 3], b: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut m = [[0.0; 3]; 3];
-    for (i, row) in m.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    m
-}
-
-fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-
-fn mat_t_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
-        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
-        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
-    ]
 }
 
 /// How a lens maps the off-axis angle θ to the image-plane radius r.
@@ -334,7 +309,7 @@ impl CameraModel {
     /// integers), or `None` outside a fisheye's image circle / beyond 90° off axis.
     pub fn pixel_direction(&self, x: f64, y: f64) -> Option<[f64; 3]> {
         let d = self.camera_direction(x, y)?;
-        Some(mat_vec(&self.view.rotation(), d))
+        Some(matvec(&self.view.rotation(), d))
     }
 
     /// Pixel coordinates (x, y) where world direction `direction` (any length > 0) is imaged,
@@ -345,7 +320,7 @@ impl CameraModel {
         if !(norm > 0.0 && norm.is_finite()) {
             return None;
         }
-        let d = mat_t_vec(&self.view.rotation(), direction.map(|c| c / norm));
+        let d = matvec_transposed(&self.view.rotation(), direction.map(|c| c / norm));
         let rho = d[0].hypot(d[1]);
         let theta = rho.atan2(-d[2]);
         if theta > self.projection.max_off_axis() || (self.projection == Projection::Rectilinear && theta >= PI / 2.0)

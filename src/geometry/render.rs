@@ -103,7 +103,7 @@ impl<'a> Rays<'a> {
             ]);
         }
         let d = self.camera.camera_direction(x, y)?;
-        Some(super::mat_vec(r, d))
+        Some(crate::numeric::matvec(r, d))
     }
 }
 

@@ -26,6 +26,18 @@ pub fn matvec(m: &Matrix3, v: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
 }
 
+/// `mᵀ · v` (the inverse of a rotation applied to `v`, without forming `mᵀ`).
+///
+/// ```
+/// use luxcheck::numeric::{matvec, matvec_transposed};
+/// let m = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]];
+/// let mt = [[1.0, 4.0, 7.0], [2.0, 5.0, 8.0], [3.0, 6.0, 9.0]];
+/// assert_eq!(matvec_transposed(&m, [1.0, -2.0, 0.5]), matvec(&mt, [1.0, -2.0, 0.5]));
+/// ```
+pub fn matvec_transposed(m: &Matrix3, v: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|c| m[0][c] * v[0] + m[1][c] * v[1] + m[2][c] * v[2])
+}
+
 /// The diagonal matrix `diag(d)`.
 pub fn diagonal(d: [f64; 3]) -> Matrix3 {
     std::array::from_fn(|r| std::array::from_fn(|c| if r == c { d[r] } else { 0.0 }))

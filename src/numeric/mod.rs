@@ -15,5 +15,5 @@ pub mod quantile;
 
 pub use fnv::Fnv64;
 pub use fraction::{parse_fraction, Fraction, FractionError};
-pub use matrix3::{diagonal, invert, matmul, matvec, Matrix3, IDENTITY};
+pub use matrix3::{diagonal, invert, matmul, matvec, matvec_transposed, Matrix3, IDENTITY};
 pub use quantile::{type7_quantile, type8_quantiles, weighted_median};
