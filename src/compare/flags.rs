@@ -296,14 +296,6 @@ pub fn nd_flat_field(log2_ratio: ArrayView2<'_, f64>, nd_stops: f64, min_change:
     })
 }
 
-/// `meter_precision`: |ratio − 1| is within the meter class bound.
-///
-/// This looks at the clipped ratio only; [`meter_precision_of`] also asks the unclipped scale,
-/// which saturation cannot pull towards 1.
-pub fn meter_precision(clipped_ratio: f64, class: Option<crate::manifest::MeterClass>) -> Option<Flag> {
-    meter_precision_of(clipped_ratio, None, class)
-}
-
 /// `meter_precision` when both the clipped ratio and, if there is one, the scale over the pixels
 /// unsaturated in both frames (`scale_unclipped`, [`super::unclipped`]) are within the meter
 /// class bound: a clipped ratio squeezed towards 1 by saturation must not claim that the meter
@@ -701,7 +693,7 @@ mod tests {
         assert!(meter_precision_of(1.066, Some(1.14), b).is_none());
         let f = meter_precision_of(1.03, Some(1.04), b).unwrap();
         assert!(f.evidence.contains("3.0 % disagreement (scale_unclipped: 4.0 %)"), "{}", f.evidence);
-        assert_eq!(meter_precision(1.03, b).unwrap().evidence, "the 3.0 % disagreement is within the class B meter's ±10 %");
+        assert_eq!(meter_precision_of(1.03, None, b).unwrap().evidence, "the 3.0 % disagreement is within the class B meter's ±10 %");
     }
 
     #[test]

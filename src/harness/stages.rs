@@ -18,7 +18,7 @@ use crate::compare::{self, Flag, Metrics, Tier, UnclippedEvidence};
 use crate::explain::{Explanation, Selection};
 use crate::geometry::{adaptive_supersampling, render_view_distorted};
 use crate::image::Image;
-use crate::manifest::{Capture, FrameSpec};
+use crate::manifest::{Capture, FrameSpec, MeterClass};
 use crate::photometry::IlluminanceMethod;
 use crate::results::parameters::RunParameters;
 use crate::results::{ResultRow, VERDICT_ERROR, VERDICT_FAIL, VERDICT_INCONCLUSIVE, VERDICT_PASS};
@@ -104,7 +104,7 @@ pub(super) fn check_frame(capture: &Capture, pano: &Panorama, index: usize, fram
         let weights = pano.image.colourspace.luminance_weights();
         let pred = stages.time("expose", || predict(&inputs, scale, weights, params.explain));
         let comparison = compare_frame(&inputs, &pred, frame, params, stages)?;
-        let mut flags = stages.time("flags", || frame_flags(&inputs, &pred, &comparison, frame, capture, params));
+        let mut flags = stages.time("flags", || frame_flags(&inputs, &pred, &comparison, frame, params));
         let explained = inputs.geometry.as_ref().and_then(|g| {
             let seed = mix_seed(params.compare.seed, &capture.spec.id, index, mi);
             let warm = previous.as_ref().map(|(sel, prev_scale)| (sel, (prev_scale / scale).ln()));
@@ -112,7 +112,7 @@ pub(super) fn check_frame(capture: &Capture, pano: &Panorama, index: usize, fram
             previous = selection.map(|s| (s, scale)).or(previous.take());
             Some(explained)
         });
-        let assessment = assess(&inputs, &pred, &comparison, explained.as_ref().map(|e| &e.explanation), &mut flags, params);
+        let assessment = assess(&inputs, &pred, &comparison, explained.as_ref().map(|e| &e.explanation), capture.spec.meter_class, &mut flags, params);
         let result = frame_result(row, &comparison.metrics, assessment, explained.as_ref().map(|e| e.explanation.clone()), params.require_tier);
         if sink.wants_images() && mi == 0 {
             let images = FrameImages { capture_id: &capture.spec.id, frame: index, method, predicted: &pred.luminance, raw: &inputs.loaded.luminance, valid: &inputs.valid, ratio_map: &comparison.ratio_map, explanation: result.row.explain.as_ref(), residual_map: explained.as_ref().and_then(|e| e.residual_map.as_ref()) };
@@ -192,12 +192,12 @@ fn compare_frame(inputs: &FrameInputs, pred: &Prediction, frame: &FrameSpec, par
     Ok(FrameComparison { metrics, ratio_map })
 }
 
-/// The image-based flags of one comparison: ND flat-field, meter precision, misalignment.
-fn frame_flags(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, frame: &FrameSpec, capture: &Capture, params: &RunParameters) -> Vec<Flag> {
+/// The image-based flags of one comparison: ND flat-field and misalignment (meter precision
+/// waits for the unclipped scale, in [`assess`]).
+fn frame_flags(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, frame: &FrameSpec, params: &RunParameters) -> Vec<Flag> {
     let raw = &inputs.loaded;
     let mut fl = inputs.flags.clone();
     fl.extend(flags::nd_flat_field(comparison.ratio_map.view(), frame.nd_stops, th::RADIAL_CHANGE, th::RADIAL_T));
-    fl.extend(flags::meter_precision(comparison.metrics.clipped_ratio, capture.spec.meter_class));
     let both_saturated = &pred.saturated | &raw.saturated;
     fl.extend(flags::misaligned_frames(pred.luminance.view(), raw.luminance.view(), inputs.valid.view(), both_saturated.view(), params.compare.noise_floor, th::SHIFT_WIDTH, th::SHIFT_MAX, th::SHIFT_GAIN));
     fl
@@ -236,14 +236,16 @@ fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComp
 
 /// Stage 5 ([`Assessment`]): the scale over pixels unsaturated in both frames, and the tier by
 /// the rule of [`compare::unclipped`] (the worse of the two; inconclusive when nothing is
-/// unsaturated), with the flags that rule and the budget raise.
-fn assess(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, explanation: Option<&Explanation>, flags: &mut Vec<Flag>, params: &RunParameters) -> Assessment {
+/// unsaturated), with the flags that rule, the meter class and the budget raise (each asks both
+/// the clipped ratio and the unclipped scale).
+fn assess(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, explanation: Option<&Explanation>, meter_class: Option<MeterClass>, flags: &mut Vec<Flag>, params: &RunParameters) -> Assessment {
     let raw = &inputs.loaded;
     let metrics = &comparison.metrics;
     let m0 = explanation.and_then(|e| e.m0_scale());
     let unclipped = compare::unclipped_scale(m0, pred.luminance.view(), raw.luminance.view(), inputs.valid.view(), pred.saturated.view(), raw.saturated.view(), &params.compare);
     let assessment = compare::assess(metrics, &unclipped);
     flags.extend(assessment.flag.clone());
+    flags.extend(compare::flags::meter_precision_of(metrics.clipped_ratio, unclipped.scale.map(|s| s.estimate), meter_class));
     if let Some(budget) = explanation.and_then(|e| e.budget.as_ref()) {
         flags.extend(crate::explain::budget::within_uncertainty(metrics.clipped_ratio, unclipped.scale.map(|s| s.estimate), budget));
     }

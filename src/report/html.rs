@@ -344,6 +344,13 @@ fn explanation_html(h: &mut String, ex: &crate::explain::Explanation) {
         }
         (None, None) => {}
     }
+    for n in &ex.not_identifiable {
+        let kappa = n.condition_number.filter(|k| k.is_finite() && *k > 0.0).map_or_else(|| "rank-deficient".to_string(), |k| {
+            let exponent = k.log10().floor();
+            format!("κ = {:.1}×10<sup>{exponent}</sup>", k / 10f64.powf(exponent))
+        });
+        let _ = write!(h, "<p class=\"small\">Not identifiable: <b>{}</b> ({}; {}): {}</p>", escape(&n.model), escape(&n.terms.join(", ")), kappa, escape(&n.reason));
+    }
     if let Some(c) = &ex.convention {
         let _ = write!(
             h,
@@ -402,6 +409,22 @@ mod tests {
         assert!(html.contains("<td>1.6761</td>"));
         let numbers_with_exponent = regex_like_exponent(&html);
         assert!(numbers_with_exponent.is_empty(), "{numbers_with_exponent:?}");
+    }
+
+    #[test]
+    fn models_the_frame_cannot_identify_are_named_with_their_terms_and_condition() {
+        let ex = crate::explain::Explanation {
+            not_identifiable: vec![
+                crate::explain::NotIdentifiableModel { model: "M0+flare".into(), terms: vec!["scale".into(), "flare".into()], condition_number: Some(3.2e7), reason: "flare is a second scale".into() },
+                crate::explain::NotIdentifiableModel { model: "M3".into(), terms: vec!["radial".into()], condition_number: None, reason: "no off-axis pixels".into() },
+            ],
+            ..Default::default()
+        };
+        let mut h = String::new();
+        explanation_html(&mut h, &ex);
+        assert!(h.contains("Not identifiable: <b>M0+flare</b> (scale, flare; κ = 3.2×10<sup>7</sup>): flare is a second scale"), "{h}");
+        assert!(h.contains("Not identifiable: <b>M3</b> (radial; rank-deficient): no off-axis pixels"), "{h}");
+        assert!(regex_like_exponent(&h).is_empty());
     }
 
     /// Substrings like `1.36e1` or `6.5e-4` in the body, outside the inlined images (the

@@ -70,7 +70,7 @@ pub fn capture_verdicts(rows: &[ResultRow]) -> Vec<CaptureVerdict<'_>> {
 }
 
 /// Flags that name a cause of a disagreement, in the order they are reported.
-const CAUSES: [FlagKind; 7] = [
+const CAUSES: [FlagKind; 8] = [
     FlagKind::SunUnresolved,
     FlagKind::ClippedHdri,
     FlagKind::Misaligned,
@@ -78,6 +78,7 @@ const CAUSES: [FlagKind; 7] = [
     FlagKind::WhiteLevelGuessed,
     FlagKind::WhiteLevelSuspect,
     FlagKind::ExifMissing,
+    FlagKind::ScaleDisagrees,
 ];
 
 /// The selected model and its terms beyond the scale, e.g. `M1 (cos4_exponent 1.000 ± 0.005)`;
@@ -178,5 +179,12 @@ mod tests {
         assert_eq!(explanation(&r), "no flag names a cause · saturation_masks_error (the clipped ratio understates it)");
         r.flags.push(Flag { kind: FlagKind::NdFlatField, evidence: String::new() });
         assert_eq!(explanation(&r), "nd_flat_field · saturation_masks_error (the clipped ratio understates it)");
+    }
+
+    #[test]
+    fn scale_disagrees_is_named_as_a_cause_before_meter_precision() {
+        let mut r = row("x", 0, 1.02, VERDICT_FAIL);
+        r.flags = vec![Flag { kind: FlagKind::MeterPrecision, evidence: String::new() }, Flag { kind: FlagKind::ScaleDisagrees, evidence: String::new() }];
+        assert_eq!(explanation(&r), "scale_disagrees");
     }
 }
