@@ -77,17 +77,20 @@ fn default_dataset_verdicts_flags_and_ratios_match_the_injected_truth() {
             assert!(!f.contains(&bad.to_string()), "clean capture raised {bad}: {f:?}");
         }
     }
-    // Clipped, unresolved sun: both flags, and the ratio the truth predicts (the energy the
-    // clipped HDRI lost, re-added to the sky by calibration) within 1 %.
-    let t = truth("sun-clipped");
+    // Clipped, unresolved sun: both flags. The prediction saturates on every compared pixel, so
+    // Σ min(pred, 1) is the pixel count whatever the calibration: the clipped ratio is only a
+    // lower bound on the true one (issue 23), and is reported as such. Its value (1/mean of the
+    // clipped raw) is checked against the independent route in the next test.
     for r in rows(&s, "sun-clipped", "exact") {
         let f = flag_names(r);
         assert!(f.contains(&"clipped_hdri".to_string()) && f.contains(&"sun_unresolved".to_string()), "{f:?}");
         assert_eq!(r["verdict"], "fail");
-        let frame = r["frame"].as_u64().unwrap() as usize;
-        let expected = t["frames"][frame]["expected_clipped_ratio"].as_f64().unwrap();
-        let ratio = r["clipped_ratio"].as_f64().unwrap();
-        assert!((ratio / expected - 1.0).abs() < 0.01, "sun ratio {ratio} vs truth {expected}");
+        assert_eq!(r["frac_sat_pred"], 1.0, "{r}");
+        assert_eq!(r["clipped_ratio_bound"], "lower", "{r}");
+    }
+    // Every other row measures its ratio: no bound.
+    for r in s["rows"].as_array().unwrap().iter().filter(|r| r["capture_id"] != "sun-clipped") {
+        assert!(r["clipped_ratio_bound"].is_null(), "{}: {}", r["capture_id"], r["clipped_ratio_bound"]);
     }
     // ND flat-field error: flagged.
     for r in rows(&s, "nd-flat-field", "exact") {

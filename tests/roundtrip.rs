@@ -76,6 +76,7 @@ fn row(f: &[f64], t: &[String]) -> ResultRow {
         sources: Some(word()),
         lens_profile_used: Some(word()),
         clipped_ratio: Some(next()),
+        clipped_ratio_bound: Some(word()),
         log2_mean: Some(next()),
         log2_median: Some(next()),
         log2_mad: Some(next()),

@@ -227,6 +227,59 @@ pub fn compare_frames_timed(
     }, bootstrap_seconds))
 }
 
+/// Which side of the true ratio a clipped ratio lies on when one frame is saturated on every
+/// valid pixel ([`Metrics::clipped_ratio_bound`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RatioBound {
+    /// The prediction is saturated everywhere, the raw frame is not: clipping can only lower
+    /// the numerator, so the true pred/raw is at least the clipped ratio.
+    Lower,
+    /// The raw frame is saturated everywhere, the prediction is not: the true pred/raw is at
+    /// most the clipped ratio.
+    Upper,
+}
+
+impl RatioBound {
+    /// The name written in `results.csv` (`clipped_ratio_bound`): `lower` or `upper`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RatioBound::Lower => "lower",
+            RatioBound::Upper => "upper",
+        }
+    }
+
+    /// The bound read back from its name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [RatioBound::Lower, RatioBound::Upper].into_iter().find(|b| b.name() == name)
+    }
+
+    /// The sign a report puts before the ratio: `≥` or `≤`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            RatioBound::Lower => "≥",
+            RatioBound::Upper => "≤",
+        }
+    }
+}
+
+impl Metrics {
+    /// `Some` when `clipped_ratio` is a bound rather than a measurement: when every valid pixel
+    /// of one frame is saturated, Σ min(·, 1) of that frame is its pixel count whatever the
+    /// scene, calibration or exposure, and the ratio says only which way the truth lies (the
+    /// prediction clipped: at least this; the raw frame clipped: at most this). Strictly so
+    /// when the other frame has no saturated pixel; with a fraction f of them it bounds the
+    /// ratio over the other 1 − f of the pixels. None when neither or both frames are saturated
+    /// everywhere (both: nothing is measured; the tier is then inconclusive or fail).
+    pub fn clipped_ratio_bound(&self) -> Option<RatioBound> {
+        let (pred_all, raw_all) = (self.frac_sat_pred >= 1.0, self.frac_sat_raw >= 1.0);
+        match (pred_all, raw_all) {
+            (true, false) => Some(RatioBound::Lower),
+            (false, true) => Some(RatioBound::Upper),
+            _ => None,
+        }
+    }
+}
+
 /// Percentile 95 % CI of Σnum/Σden when tiles are resampled with replacement.
 fn bootstrap_ratio_ci(tile_num: &[f64], tile_den: &[f64], options: &CompareOptions) -> (f64, f64) {
     let used: Vec<(f64, f64)> = tile_num
@@ -324,6 +377,31 @@ mod tests {
         assert_eq!(m.frac_sat_pred, 0.5);
         assert_eq!(m.frac_sat_raw, 0.5);
         assert_eq!(m.n_log2, 50);
+    }
+
+    #[test]
+    fn a_frame_saturated_everywhere_makes_the_clipped_ratio_a_bound_on_the_other_side() {
+        let raw = Array2::from_elem((8, 8), 0.5);
+        let pred = Array2::from_elem((8, 8), 3.0);
+        let valid = Array2::from_elem(raw.dim(), true);
+        let (all, none) = (Array2::from_elem(raw.dim(), true), Array2::from_elem(raw.dim(), false));
+        let options = CompareOptions { bootstrap_samples: 0, ..Default::default() };
+        // Prediction clipped everywhere: Σ min(pred, 1) = 64 whatever pred is, so 1/0.5 = 2 is
+        // a floor under the true 3/0.5 = 6.
+        let m = compare_frames(pred.view(), raw.view(), valid.view(), all.view(), none.view(), &options).unwrap();
+        assert_eq!((m.clipped_ratio, m.clipped_ratio_bound()), (2.0, Some(RatioBound::Lower)));
+        let m = compare_frames(raw.view(), pred.view(), valid.view(), none.view(), all.view(), &options).unwrap();
+        assert_eq!((m.clipped_ratio, m.clipped_ratio_bound()), (0.5, Some(RatioBound::Upper)));
+        let m = compare_frames(pred.view(), pred.view(), valid.view(), all.view(), all.view(), &options).unwrap();
+        assert_eq!(m.clipped_ratio_bound(), None);
+        let half = Array2::from_shape_fn(raw.dim(), |(_, x)| x < 4);
+        let half_pred = Array2::from_shape_fn(raw.dim(), |(_, x)| if x < 4 { 3.0 } else { 0.6 });
+        let m = compare_frames(half_pred.view(), raw.view(), valid.view(), half.view(), none.view(), &options).unwrap();
+        assert_eq!(m.frac_sat_pred, 0.5);
+        assert_eq!(m.clipped_ratio_bound(), None);
+        for b in [RatioBound::Lower, RatioBound::Upper] {
+            assert_eq!(RatioBound::from_name(b.name()), Some(b));
+        }
     }
 
     #[test]

@@ -14,7 +14,7 @@ pub mod metrics;
 pub mod unclipped;
 
 pub use flags::{Flag, FlagKind};
-pub use metrics::{compare_frames, CompareOptions, Metrics, Tier};
+pub use metrics::{compare_frames, CompareOptions, Metrics, RatioBound, Tier};
 pub use unclipped::{assess, unclipped_scale, Assessment, UnclippedEvidence, UnclippedScale};
 
 /// Why two frames could not be compared.

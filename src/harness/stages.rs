@@ -259,6 +259,7 @@ fn frame_result(mut row: ResultRow, metrics: &Metrics, assessment: Assessment, e
     row.explain = explanation;
     row.set_unclipped(&assessment.unclipped);
     row.clipped_ratio = Some(metrics.clipped_ratio);
+    row.clipped_ratio_bound = metrics.clipped_ratio_bound().map(|b| b.name().to_string());
     row.log2_mean = Some(metrics.log2_mean);
     row.log2_median = Some(metrics.log2_median);
     row.log2_mad = Some(metrics.log2_mad);

@@ -98,6 +98,16 @@ fn with_unit(v: Option<f64>, sig: usize, unit: &str) -> String {
     }
 }
 
+/// A row's clipped ratio as the reports show it: `1.0657`, or `≥ 1.6751` / `≤ 0.6000` when it
+/// is only a bound on the true ratio (`clipped_ratio_bound`,
+/// [`crate::compare::Metrics::clipped_ratio_bound`]).
+pub fn clipped_ratio(row: &crate::results::ResultRow) -> String {
+    match row.clipped_ratio_bound.as_deref().and_then(crate::compare::RatioBound::from_name) {
+        Some(bound) => format!("{} {}", bound.symbol(), ratio(row.clipped_ratio)),
+        None => ratio(row.clipped_ratio),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,5 +144,15 @@ mod tests {
         assert_eq!(exposure_time(Some(0.3)), "0.3000 s");
         assert_eq!(exposure_time(Some(0.0097)), "0.009700 s");
         assert_eq!(exposure_time(Some(2.0)), "2.000 s");
+    }
+
+    #[test]
+    fn a_bounded_clipped_ratio_is_shown_with_its_inequality() {
+        let mut row = crate::results::ResultRow { clipped_ratio: Some(1.675055), ..Default::default() };
+        assert_eq!(clipped_ratio(&row), "1.6751");
+        row.clipped_ratio_bound = Some("lower".into());
+        assert_eq!(clipped_ratio(&row), "≥ 1.6751");
+        row.clipped_ratio_bound = Some("upper".into());
+        assert_eq!(clipped_ratio(&row), "≤ 1.6751");
     }
 }

@@ -67,7 +67,7 @@ pub fn failure_message(row: &ResultRow, required: &str) -> String {
     format!(
         "tier {} (required {required}): ratio {} (95 % CI {}); flags: {flags}; {model}{budget}",
         row.tier.as_deref().unwrap_or(format::MISSING),
-        ratio(row.clipped_ratio),
+        format::clipped_ratio(row),
         format::interval(row.ci_low, row.ci_high),
     )
 }
@@ -96,7 +96,7 @@ fn details(row: &ResultRow) -> String {
         let _ = writeln!(
             s,
             "ratio {} (95 % CI {}) · log2 median {} · MAD {} · saturated pred {} raw {}",
-            ratio(row.clipped_ratio),
+            format::clipped_ratio(row),
             format::interval(row.ci_low, row.ci_high),
             format::decimals(row.log2_median, 4),
             format::decimals(row.log2_mad, 4),

@@ -6,7 +6,7 @@
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
-use super::format::{self, ratio};
+use super::format;
 use super::junit::failure_message;
 use super::verdicts::{capture_verdicts, explanation, row_label};
 use super::{RunSummary, VERDICT_PASS};
@@ -56,7 +56,7 @@ pub fn summary_markdown(summary: &RunSummary) -> String {
             m,
             "| `{}` | {verdict} | {} ({}) | {} | {} | {}/{} | {} |",
             cell(v.capture_id),
-            ratio(w.clipped_ratio),
+            format::clipped_ratio(w),
             format::interval(w.ci_low, w.ci_high),
             cell(&row_label(w)),
             cell(w.tier.as_deref().unwrap_or(format::MISSING)),

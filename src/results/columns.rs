@@ -138,6 +138,7 @@ pub const COLUMNS: &[Column] = &[
     column!("q", "1", Relative, |r| Cell::Float(r.q)),
     column!("convention", "", Text, |r| text(&r.convention)),
     column!("clipped_ratio", "1", Relative, |r| Cell::Float(r.clipped_ratio)),
+    column!("clipped_ratio_bound", "", Text, |r| text(&r.clipped_ratio_bound)),
     column!("log2_mean", "stops", Absolute, |r| Cell::Float(r.log2_mean)),
     column!("log2_median", "stops", Absolute, |r| Cell::Float(r.log2_median)),
     column!("log2_mad", "stops", Absolute, |r| Cell::Float(r.log2_mad)),

@@ -70,6 +70,11 @@ pub struct ResultRow {
     /// Σ min(pred, 1) / Σ min(raw, 1).
     #[serde(default, with = "crate::util::float_json::optional")]
     pub clipped_ratio: Option<f64>,
+    /// `lower` or `upper` when `clipped_ratio` is only a bound on the true ratio (one frame
+    /// saturated on every valid pixel, [`crate::compare::Metrics::clipped_ratio_bound`]); absent
+    /// when it is a measurement.
+    #[serde(default)]
+    pub clipped_ratio_bound: Option<String>,
     /// log2(pred/raw) statistics.
     #[serde(default, with = "crate::util::float_json::optional")]
     pub log2_mean: Option<f64>,
