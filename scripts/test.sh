@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # luxcheck's test command (README): installs what it needs, builds once in release,
 # runs the Rust test suite, then the Python cross-checks against colour-science,
-# colour-hdri and rawpy.
+# colour-hdri and rawpy, then installs the Python package (pip install ./python) and runs
+# its pytest suite and the example a notebook user would run.
 #
 #   bash scripts/test.sh
 #
@@ -59,6 +60,25 @@ for script in scripts/crosscheck_*.py; do
     status=1
   fi
 done
+# The Python package, installed as a new user would (`pip install ./python`: maturin compiles
+# the extension). CARGO_TARGET_DIR points the build at this checkout's target/ so the crates
+# compiled above are reused instead of built a second time.
+echo "== pip install ./python"
+if CARGO_TARGET_DIR="$(pwd)/target" "$VENV/bin/pip" install --quiet --disable-pip-version-check ./python; then
+  echo "== pytest python/tests"
+  if ! "$VENV/bin/python" -m pytest -q python/tests; then
+    echo "FAILED: pytest python/tests"
+    status=1
+  fi
+  echo "== docs/examples/notebook_check.py"
+  if ! MPLBACKEND=Agg "$VENV/bin/python" docs/examples/notebook_check.py --out target/notebook_check; then
+    echo "FAILED: docs/examples/notebook_check.py"
+    status=1
+  fi
+else
+  echo "FAILED: pip install ./python"
+  status=1
+fi
 echo "== scripts/test_browser.sh"
 if ! LUXCHECK_PYTHON="$VENV/bin/python" bash scripts/test_browser.sh; then
   echo "FAILED: scripts/test_browser.sh"
