@@ -124,6 +124,9 @@ pub fn load_render(frame: &FrameSpec, capture_colourspace: Colourspace, manifest
         white_level: None,
         white_level_suspect: None,
         white_level_source: None,
+        camera_make: None,
+        camera_model: None,
+        lens_model: None,
         warnings: Vec::new(),
     };
     Ok((loaded, info))
@@ -180,13 +183,8 @@ fn convert_colourspace(rgb: &mut Array3<f64>, from: Colourspace, to: Colourspace
 /// A render must be a float file: OpenEXR, Radiance .hdr or a 32-bit IEEE-float TIFF
 /// (an 8/16-bit file is display-referred or quantised, not a renderer's linear output).
 fn require_float_file(path: &Path) -> Result<(), String> {
-    let mut magic = [0u8; 16];
-    let n = {
-        use std::io::Read;
-        let mut f = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
-        f.read(&mut magic).map_err(|e| format!("cannot read: {e}"))?
-    };
-    match ImageFormat::from_magic(&magic[..n]) {
+    let format = crate::image::sniff_file(path).map_err(|e| format!("cannot open: {e}"))?;
+    match format.and_then(|f| f.image_format()) {
         Some(ImageFormat::OpenExr) | Some(ImageFormat::Radiance) => Ok(()),
         Some(ImageFormat::Tiff) => {
             let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::report::ResultRow;
+use crate::results::ResultRow;
 
 /// File name of the journal inside a run folder.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
@@ -95,33 +95,9 @@ impl Fingerprint {
     }
 }
 
-/// FNV-1a, 64 bit (Fowler–Noll–Vo, IETF draft-eastlake-fnv): a stable change detector, not a
-/// cryptographic hash.
-pub struct Fnv64(u64);
-
-impl Fnv64 {
-    /// The FNV-1a offset basis.
-    pub fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-    /// Adds bytes.
-    pub fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= *b as u64;
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    /// The hash so far.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-impl Default for Fnv64 {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+/// FNV-1a 64, re-exported from [`crate::numeric`] for the callers that hash with the journal's
+/// fingerprints (`cli::batch::input_set_hash`).
+pub use crate::numeric::Fnv64;
 
 /// One finished capture (or one manifest entry that failed validation, with no fingerprint).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -147,9 +123,10 @@ impl CaptureRecord {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct End {
     /// Wall time of the run, s.
+    #[serde(with = "crate::util::float_json::number")]
     pub seconds: f64,
     /// Set when the run stopped before checking every capture.
-    pub incomplete: Option<crate::report::Incomplete>,
+    pub incomplete: Option<crate::results::Incomplete>,
     /// Keys of the captures in this run's report (earlier records of captures no longer among
     /// its inputs stay in the journal but not in the report).
     #[serde(default)]
@@ -247,21 +224,21 @@ pub fn summary_of(
     inputs: Vec<String>,
     parameters: BTreeMap<String, serde_json::Value>,
     seconds: f64,
-    incomplete: Option<crate::report::Incomplete>,
-) -> crate::report::RunSummary {
+    incomplete: Option<crate::results::Incomplete>,
+) -> crate::results::RunSummary {
     let latest = journal.latest();
     let mut rows: Vec<ResultRow> = match keys {
         Some(keys) => keys.iter().filter_map(|k| latest.get(k)).flat_map(|r| r.rows.iter().cloned()).collect(),
         None => latest.values().flat_map(|r| r.rows.iter().cloned()).collect(),
     };
     rows.sort_by(|a, b| (&a.capture_id, a.frame, &a.method).cmp(&(&b.capture_id, b.frame, &b.method)));
-    crate::report::RunSummary {
+    crate::results::RunSummary {
         tool: format!("luxcheck {}", env!("CARGO_PKG_VERSION")),
         started,
         seconds,
         inputs,
         parameters,
-        counts: crate::report::Counts::of(&rows),
+        counts: crate::results::Counts::of(&rows),
         rows,
         incomplete,
     }
