@@ -14,12 +14,16 @@ one run on this machine:
 3. Two E_v calls in two Python threads against one call (rayon already runs one call on
    every core, so ≈ 2 is the expectation on a fully used machine; see python/tests/test_threads.py
    for the GIL test).
+4. ``luxcheck.check()`` of the default dataset against ``luxcheck run`` (the binary
+   target/release/luxcheck) with the same parameters, alternated, best of --check-repeat
+   (target: Python ≤ 1.2× the CLI).
 
 Timings are the best of N (other processes share the machine; the best run is the least
 disturbed). Prints a Markdown table and writes the figures as JSON (--json).
 
-Usage: python scripts/bench_python.py [--repeat 7] [--colour-hdri-repeat 3] [--json FILE]
-       [--no-cargo]   (skip the Rust bench; ratio 1b is then not measured)
+Usage: python scripts/bench_python.py [--repeat 7] [--colour-hdri-repeat 3] [--check-repeat 3]
+       [--json FILE] [--no-cargo]   (skip the Rust bench; ratio 1b is then not measured)
+       [--luxcheck BIN]   (default $LUXCHECK_BIN or target/release/luxcheck)
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import os
 import platform
 import re
 import subprocess
+import tempfile
 import threading
 import time
 import warnings
@@ -57,25 +62,54 @@ def best_of(n: int, f) -> float:
 
 
 def rust_bench_seconds() -> dict[str, float]:
-    """Runs `cargo bench --bench illuminance` with a filter that matches no criterion
-    benchmark, so only its interleaved best-of-15 pass runs; returns its times (s)."""
+    """Builds benches/illuminance.rs through the test profile (`cargo test --release --bench
+    illuminance --no-run`: the dependencies `cargo test --release` compiled are reused) and
+    runs it with a filter that matches no criterion benchmark, so only its interleaved
+    best-of-15 pass runs; returns its times (s)."""
     env = dict(os.environ)
     env.setdefault("CARGO_TARGET_DIR", str(REPO / "target"))
-    out = subprocess.run(
-        ["cargo", "bench", "--locked", "--bench", "illuminance", "--", "no-criterion-benchmark-has-this-name"],
+    build = subprocess.run(
+        ["cargo", "test", "--release", "--locked", "--bench", "illuminance", "--no-run", "--message-format=json"],
         cwd=REPO,
         env=env,
         capture_output=True,
         text=True,
         check=True,
     )
+    executables = [
+        m["executable"]
+        for m in map(json.loads, build.stdout.splitlines())
+        if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == "illuminance"
+    ]
+    if not executables:
+        raise RuntimeError(f"cargo built no illuminance bench:\n{build.stderr}")
+    out = subprocess.run(
+        [executables[-1], "--bench", "no-criterion-benchmark-has-this-name"], cwd=REPO, capture_output=True, text=True, check=True
+    )
     times = {}
     for name in ("lagarde2016", "exact"):
         m = re.search(rf"^\s*{name}\s+([0-9.]+) ms", out.stdout, re.M)
         if not m:
-            raise RuntimeError(f"cargo bench printed no `{name}` line:\n{out.stdout}\n{out.stderr}")
+            raise RuntimeError(f"the bench printed no `{name}` line:\n{out.stdout}\n{out.stderr}")
         times[name] = float(m.group(1)) * 1e-3
     return times
+
+
+def check_and_cli_seconds(repeat: int, binary: Path) -> tuple[float, float]:
+    """Best-of-`repeat` wall times of luxcheck.check() and of `luxcheck run` on the default
+    dataset with the same parameters (default bootstrap and explanation, no per-frame plots),
+    alternated so both see the same load."""
+    dataset = REPO / "datasets" / "default"
+    t_py, t_cli = [], []
+    with tempfile.TemporaryDirectory(prefix="bench-python-") as tmp:
+        for k in range(repeat):
+            t0 = time.perf_counter()
+            subprocess.run([str(binary), "--quiet", "run", str(dataset), "--no-plots", "-o", f"{tmp}/cli{k}"], capture_output=True)
+            t_cli.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            luxcheck.check(dataset)
+            t_py.append(time.perf_counter() - t0)
+    return min(t_py), min(t_cli)
 
 
 def cpu_name() -> str:
@@ -94,6 +128,8 @@ def main() -> int:
     parser.add_argument("--colour-hdri-repeat", type=int, default=3)
     parser.add_argument("--json", type=Path)
     parser.add_argument("--no-cargo", action="store_true")
+    parser.add_argument("--check-repeat", type=int, default=3)
+    parser.add_argument("--luxcheck", type=Path, default=Path(os.environ.get("LUXCHECK_BIN", REPO / "target" / "release" / "luxcheck")))
     args = parser.parse_args()
 
     figures: dict[str, object] = {
@@ -102,6 +138,7 @@ def main() -> int:
         "python": platform.python_version(),
         "luxcheck": luxcheck.__version__,
         "numpy": np.__version__,
+        "load_average_start": " ".join(f"{x:.2f}" for x in os.getloadavg()),
     }
 
     rust = None if args.no_cargo else rust_bench_seconds()
@@ -130,8 +167,14 @@ def main() -> int:
     per_call = best_of(5, lambda: [luxcheck.upper_hemisphere_illuminance(one, "lagarde2016") for _ in range(calls)]) / calls
     scalar = best_of(5, lambda: [luxcheck.exposure_value_100(8.0, 0.004, 400.0) for _ in range(calls)]) / calls
 
+    t_check, t_cli = check_and_cli_seconds(args.check_repeat, args.luxcheck)
+    figures["load_average_end"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
+
     figures.update(
         {
+            "check_default_dataset_s": t_check,
+            "cli_run_default_dataset_s": t_cli,
+            "check_over_cli": t_check / t_cli,
             "luxcheck_python_lagarde2016_s": t_py["lagarde2016"],
             "luxcheck_python_exact_s": t_py["exact"],
             "colour_hdri_lagarde2016_s": t_hdri,
@@ -153,6 +196,7 @@ def main() -> int:
         )
 
     print(f"luxcheck {figures['luxcheck']} Python bench, {figures['date']}, {figures['machine']}")
+    print(f"load average (1, 5, 15 min) at start {figures['load_average_start']}, at end {figures['load_average_end']}")
     print()
     print("| measurement | value | target |")
     print("|---|---|---|")
@@ -168,6 +212,7 @@ def main() -> int:
     print(f"| **per-call time, 1×1 array** | **{per_call * 1e6:.2f} µs** | ≤ 20 µs |")
     print(f"| per-call time, scalar exposure_value_100 | {scalar * 1e6:.3f} µs | |")
     print(f"| two E_v calls in two threads / one call | {figures['two_threads_over_one_call']:.2f}× | (≈ 2: one call already uses every core) |")
+    print(f"| check() / `luxcheck run`, default dataset (no plots) | {t_check:.2f} s / {t_cli:.2f} s = **{figures['check_over_cli']:.2f}×** | ≤ 1.2× |")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")

@@ -5,8 +5,11 @@
 2. Compare luxcheck's upper-hemisphere illuminance with colour-hdri's on that array, then
    calibrate it to a lux reading and check the result.
 3. Expose it with a camera's settings (ISO 12232) and compare with colour-hdri's exposure.
+4. Check the default dataset (``luxcheck run`` on the library), look at the rows in pandas and
+   plot each capture's clipped-luminance ratio with its 95 % interval.
 
-Run after `pip install ./python` (and `pip install colour-hdri matplotlib pandas`):
+Run after `pip install ./python` (and `pip install colour-hdri matplotlib pandas`), from
+anywhere:
 
     python docs/examples/notebook_check.py [--out DIR]
 
@@ -67,6 +70,36 @@ def main() -> int:
           f"EV100 {luxcheck.exposure_value_100(A, t, S):.4f}, clips at {luxcheck.saturation_luminance(A, t, S):.6g} cd/m²")
     if abs(h_sbs / reference - 1) > 1e-9:
         failures.append("H_SBS differs from colour-hdri's")
+
+    # 4. The default dataset, checked: one row per capture × frame × method.
+    results = luxcheck.check(REPO / "datasets" / "default", bootstrap=200)
+    df = results.to_pandas()
+    exact = df[df["method"] == "exact"]
+    print(f"checked {df['capture_id'].nunique()} captures, {len(df)} rows: {results.status}")
+    print(exact[["capture_id", "frame", "clipped_ratio", "tier", "verdict"]].to_string(index=False))
+    if results.summary["counts"]["rows"] != len(df) or df["clipped_ratio"].isna().any():
+        failures.append("the checked rows are not all there")
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [f"{c} #{f}" for c, f in zip(exact["capture_id"], exact["frame"])]
+    ratio = exact["clipped_ratio"].to_numpy()
+    err = np.array([ratio - exact["ci_low"].to_numpy(), exact["ci_high"].to_numpy() - ratio])
+    fig, ax = plt.subplots(figsize=(7, 0.3 * len(labels) + 1))
+    ax.errorbar(ratio, range(len(labels)), xerr=err, fmt="o", capsize=3)
+    for bound in (0.9, 1.1):
+        ax.axvline(bound, color="grey", linestyle=":", linewidth=1)  # tier B: within 10 %
+    ax.set_yticks(range(len(labels)), labels)
+    ax.set_xlabel("clipped-luminance ratio, predicted / raw (95 % CI)")
+    fig.tight_layout()
+    chart = args.out / "ratios.png"
+    fig.savefig(chart, dpi=100)
+    print(f"wrote {chart}")
+    results.write_report(args.out / "report")
+    print(f"wrote {args.out / 'report' / 'report.html'}")
 
     if failures:
         print("FAILED: " + "; ".join(failures))

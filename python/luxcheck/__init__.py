@@ -7,8 +7,8 @@ Submodules:
   the ISO 12232:2019 exposure model, EV, Lagarde 2014 exposure scale, meter equations;
 * :mod:`luxcheck.image` — ``read_hdri``, ``read_image``, ``write_exr``;
 * :mod:`luxcheck.raw` — ``inspect`` and ``develop`` of raw frames;
-* :mod:`luxcheck.harness` — checking capture manifests (``check``, ``compare``) when the
-  library has its run pipeline.
+* :mod:`luxcheck.harness` — checking capture manifests as ``luxcheck run`` does (``check``,
+  returning ``Results``) and the regression gate of ``luxcheck compare`` (``compare``).
 
 Every public name of the submodules is also here at the top level. Errors:
 ``FileNotFoundError`` (a missing file), ``ValueError`` (bad input: a value, an array's shape,

@@ -3,7 +3,7 @@ __doc__ (python/tests/test_api.py holds them equal); they cite the references th
 library's doc comments cite."""
 
 from os import PathLike as _PathLike
-from typing import Any, Literal, Mapping, Optional, Protocol, TypedDict, TypeVar, Union
+from typing import Any, Literal, Mapping, Optional, Protocol, Sequence, TypedDict, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -25,12 +25,65 @@ class ExposureMultiplier(TypedDict):
     formula: str
     multiplier: float
 
+class Change(TypedDict):
+    row: str
+    metric: str
+    baseline: str
+    current: str
+    why: str
+
 __version__: str
 METHODS: list[str]
 COLOURSPACES: list[str]
 
 class LuxcheckError(Exception):
     """An error of luxcheck that is neither a missing file (FileNotFoundError) nor bad input (ValueError): an I/O failure while writing, a decoder crash, or an internal error (a bug; a Rust panic is caught and raised as this, never an abort)."""
+
+class Results:
+    """The results of checking capture manifests (what `luxcheck run` writes to a report folder):
+    `rows` (one dict per capture × frame × method, keyed by results.csv's columns, values typed:
+    float, int, str, or None for an empty cell), `summary` (the summary.json object),
+    `to_pandas()`, `write_report(dir)`, `status` and `output`.
+    """
+
+    @property
+    def rows(self) -> list[dict[str, Union[float, int, str, None]]]:
+        """One dict per result row, keyed by results.csv's columns in order (`columns`); each
+        value is the cell the CSV writes, typed: float, int, str, or None for an empty cell.
+        """
+
+    @property
+    def columns(self) -> list[str]:
+        """results.csv's column names, in order (luxcheck::results::columns::COLUMNS)."""
+
+    @property
+    def summary(self) -> dict[str, Any]:
+        """The run summary: the object summary.json holds (tool, started, seconds, inputs,
+        parameters, counts, rows with their flags' evidence, explanations and timings).
+        """
+
+    @property
+    def status(self) -> Literal["error", "failed", "inconclusive", "passed"]:
+        """How the run came out, worst first: "error" (a capture could not be checked), "failed"
+        (a row's tier is worse than required), "inconclusive", or "passed".
+        """
+
+    @property
+    def output(self) -> Optional[str]:
+        """The run folder given as check(output=…), or None (the run went to a temporary folder,
+        removed afterwards).
+        """
+
+    def to_pandas(self) -> Any:
+        """The rows as a pandas.DataFrame with results.csv's columns (needs pandas)."""
+
+    def write_report(self, dir: PathLike) -> None:
+        """Writes the report folder `luxcheck run` writes (results.csv, summary.json, summary.md,
+        junit.xml, run-level plots, report.html) into dir, created if missing; the files are
+        staged and renamed into place, so an error leaves dir as it was.
+        """
+
+    def __len__(self) -> int: ...
 
 def upper_hemisphere_illuminance(image: FloatImage, method: Method = "exact", colourspace: Colourspace = "sRGB") -> float:
     """Upper-hemisphere illuminance E_v of an equirectangular panorama (lx when the pixels are
@@ -97,13 +150,10 @@ def focal_plane_exposure(L: float, A: float, t: float, F: float, i: float, H_f: 
     """
 
 def arithmetic_mean_focal_plane_exposure(L_a: float, A: float, t: float) -> float:
-    """Arithmetic mean focal plane exposure H_a = 0.65 L_a t / A² (ISO 12232's simplified form,
-    q rounded to 0.65).
+    """Arithmetic mean focal plane exposure H_a = q L_a t / A² (lx·s) of a camera focused at
+    infinity, without flare, q = q_factor() = 0.6515748… (ISO 12232 rounds it to 0.65).
 
-    Note: colour-hdri 0.2.6's function of this name uses the unrounded q = 0.6515748… and so
-    gives values 0.242 % higher.
-
-    Reference: ISO 12232:2019 §4.
+    Reference: ISO 12232:2019 §4; colour-hdri arithmetic_mean_focal_plane_exposure.
     """
 
 def saturation_based_speed_focal_plane_exposure(L: float, A: float, t: float, S: float, F: float = 0.05, i: float = 0.050505050505050504, H_f: float = 0, T: float = 0.9, f_v: float = 0.98, theta: float = 10) -> float:
@@ -229,6 +279,7 @@ def inspect(raw_path: PathLike) -> dict[str, Any]:
     warnings, the exact rationals, and the full `metadata`).
 
     Reference: Exif 2.32 (tags 0x829A, 0x829D, 0x8827, 0x8830–0x8835, 0x920A); rawler's decoders.
+    Library: luxcheck::raw::inspect::inspect_report.
     """
 
 def develop(raw_path: PathLike, demosaic: Literal["superpixel", "bilinear"] = "superpixel", colourspace: Colourspace = "sRGB", white_balance: bool = True, white_level: Union[int, Literal["auto"], None] = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
@@ -243,6 +294,38 @@ def develop(raw_path: PathLike, demosaic: Literal["superpixel", "bilinear"] = "s
     and "warnings". white_level: None (the file's), a raw code, or "auto".
 
     Reference: Adobe DNG Specification 1.4 §6 (linearisation); luxcheck::raw::develop.
+    """
+
+def check(paths: Union[PathLike, Sequence[PathLike], None] = None, require_tier: Literal["A", "B", "C"] = "B", methods: Union[Method, Sequence[Method], None] = None, explain: bool = True, seed: int = 29738220, bootstrap: int = 1000, mc_samples: int = 1000, output: Optional[PathLike] = None, plots: bool = False, errors: Literal["raise", "rows"] = "raise") -> Results:
+    """Checks capture manifests as `luxcheck run` does (calibrate each HDRI to its lux reading,
+    image it through the ISO 12232 camera model with each raw frame's settings, compare with the
+    frame, explain the disagreement) and returns the Results.
+
+    paths: a manifest (*.toml), a folder of them, a list of those, or None for the bundled
+    dataset (datasets/ in the current folder or the source checkout). methods: a name or a list
+    (default exact and lagarde2016). require_tier: the worst tier that passes (A ≤ 5 %, B ≤ 10 %,
+    C ≤ 25 %). seed, bootstrap, mc_samples, explain: as `luxcheck run`'s --seed, --bootstrap,
+    --mc-samples, --no-explain. output: the run folder (journal, report); None runs in a
+    temporary folder removed afterwards. plots: per-frame plots (needs output). errors="raise":
+    a capture that could not be checked (a broken manifest, a missing or unreadable file) is a
+    ValueError listing every such capture, with the Results as its `results` attribute;
+    errors="rows" returns them as rows with verdict "error", as the CLI reports them. A path
+    that does not exist is FileNotFoundError; a folder without manifests, or an output folder
+    holding another run's journal, is ValueError.
+
+    Reference: Lagarde et al. (2016) calibration; ISO 12232:2019 §6.2 exposure. Library:
+    luxcheck::run::run.
+    """
+
+def compare(baseline: Union[Results, PathLike], current: Union[Results, PathLike], tolerance: float = 0.002, abs_tolerance: float = 0.005) -> list[Change]:
+    """The regression gate of `luxcheck compare BASELINE CURRENT`: the result rows of two runs
+    matched by capture, frame and method, every results.csv column compared by its rule
+    (relative ≤ tolerance for ratios, scales and illuminances; absolute ≤ abs_tolerance for log2
+    statistics and fractions; exact for inputs; any difference for text). Returns the changes, a
+    list of dicts with keys row, metric, baseline, current, why (empty: no change). baseline and
+    current: a Results, a run folder or a summary.json.
+
+    Library: luxcheck::report::regression::compare_runs.
     """
 
 def _test_panic(message: str) -> None:

@@ -1,7 +1,11 @@
-"""Checking capture manifests (luxcheck::run): ``check`` and ``compare``.
+"""Checking capture manifests (luxcheck::run) and comparing runs (luxcheck::report::regression).
 
-Not bound yet: the run pipeline still lives in the command line (``luxcheck run``,
-``luxcheck compare``); these functions come when it moves into the library.
+* :func:`check` — ``luxcheck run`` as a function: the manifests' captures checked on the
+  library, the results returned as a :class:`Results` (rows keyed by ``results.csv``'s columns,
+  ``.summary``, ``.to_pandas()``, ``.write_report(dir)``);
+* :func:`compare` — ``luxcheck compare BASELINE CURRENT``: the changes between two runs.
 """
 
-__all__: list = []
+from ._luxcheck import Results, check, compare
+
+__all__ = ["Results", "check", "compare"]

@@ -20,15 +20,22 @@ use std::path::PathBuf;
 
 use ndarray::{Array3, ArrayView3};
 use numpy::{IntoPyArray, PyArray3, PyArrayMethods, PyReadonlyArray3, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyException, PyFileNotFoundError, PyValueError};
+use pyo3::exceptions::{PyException, PyFileNotFoundError, PyImportError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
+use pyo3::IntoPyObjectExt;
 
 use luxcheck::image::{self as image_io, contain_decoder_panics, ExrSample, Image, ImageError};
 use luxcheck::photometry::exposure::{self, LensParameters};
 use luxcheck::photometry::hemisphere::{self, Sample};
 use luxcheck::photometry::{Colourspace, IlluminanceMethod, PhotometryError};
 use luxcheck::raw::{self, Demosaic, DevelopOptions, RawError, WhiteLevelChoice};
+use luxcheck::compare::{CompareOptions, Tier};
+use luxcheck::report::regression::{compare_runs, Tolerances};
+use luxcheck::results::columns::{Cell, COLUMNS};
+use luxcheck::results::parameters::DEFAULT_MC_SAMPLES;
+use luxcheck::results::{FileError, RunSummary, VERDICT_ERROR};
+use luxcheck::run::{RunParameters, RunRequest, Status};
 
 pyo3::create_exception!(
     luxcheck,
@@ -66,7 +73,13 @@ impl Failure {
     /// A library error: its message and causes exactly as the CLI prints them (`{:#}` of
     /// anyhow), classified by the first cause that says what went wrong.
     fn from_anyhow(error: anyhow::Error) -> Self {
-        let kind = error.chain().find_map(classify).unwrap_or(Kind::Other);
+        Self::from_anyhow_or(error, Kind::Other)
+    }
+
+    /// As [`Failure::from_anyhow`], with `unclassified` for an error none of whose causes is
+    /// a typed library error (a bare message).
+    fn from_anyhow_or(error: anyhow::Error, unclassified: Kind) -> Self {
+        let kind = error.chain().find_map(classify).unwrap_or(unclassified);
         Self { kind, message: format!("{error:#}") }
     }
 
@@ -122,6 +135,9 @@ fn classify(e: &(dyn StdError + 'static)) -> Option<Kind> {
         };
     }
     if e.downcast_ref::<PhotometryError>().is_some() {
+        return Some(Kind::BadInput);
+    }
+    if let Some(FileError::Format { .. }) = e.downcast_ref::<FileError>() {
         return Some(Kind::BadInput);
     }
     None
@@ -415,13 +431,10 @@ fn focal_plane_exposure(L: f64, A: f64, t: f64, F: f64, i: f64, H_f: f64, T: f64
     exposure::focal_plane_exposure(L, A, t, F, i, H_f, lens(T, f_v, theta))
 }
 
-/// Arithmetic mean focal plane exposure H_a = 0.65 L_a t / A² (ISO 12232's simplified form,
-/// q rounded to 0.65).
+/// Arithmetic mean focal plane exposure H_a = q L_a t / A² (lx·s) of a camera focused at
+/// infinity, without flare, q = q_factor() = 0.6515748… (ISO 12232 rounds it to 0.65).
 ///
-/// Note: colour-hdri 0.2.6's function of this name uses the unrounded q = 0.6515748… and so
-/// gives values 0.242 % higher.
-///
-/// Reference: ISO 12232:2019 §4.
+/// Reference: ISO 12232:2019 §4; colour-hdri arithmetic_mean_focal_plane_exposure.
 #[pyfunction]
 #[allow(non_snake_case)]
 fn arithmetic_mean_focal_plane_exposure(L_a: f64, A: f64, t: f64) -> f64 {
@@ -659,16 +672,11 @@ fn write_exr(
 /// warnings, the exact rationals, and the full `metadata`).
 ///
 /// Reference: Exif 2.32 (tags 0x829A, 0x829D, 0x8827, 0x8830–0x8835, 0x920A); rawler's decoders.
+/// Library: luxcheck::raw::inspect::inspect_report.
 #[pyfunction]
 fn inspect<'py>(py: Python<'py>, raw_path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
-    let json = detached(py, move || {
-        let args = luxcheck::cli::inspect::Args { file: raw_path };
-        let global = luxcheck::cli::Global { json: true, quiet: true };
-        luxcheck::cli::inspect::run(&args, global)
-            .map(|outcome| outcome.json)
-            .map_err(Failure::from_anyhow)
-    })?;
-    to_python(py, &json)
+    let report = detached(py, move || raw::inspect::inspect_report(&raw_path).map_err(Failure::from_error))?;
+    to_python(py, &report)
 }
 
 /// Develops a raw frame to linear RGB: per-site (v − black)/(white − black) (1.0 = white
@@ -716,6 +724,298 @@ fn develop<'py>(
     Ok((frame.image.pixels.into_pyarray(py), info))
 }
 
+// ---------------------------------------------------------------------------------------
+// luxcheck.harness: checking capture manifests (luxcheck::run) and the regression gate
+// ---------------------------------------------------------------------------------------
+
+/// Default seed of `luxcheck run` (`--seed`), written out for the text signature.
+const DEFAULT_SEED: u64 = 0x1c5_c4ec;
+
+/// The manifests to check: one path, a list of paths, or None for the bundled dataset.
+fn paths_arg(paths: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<PathBuf>> {
+    let Some(obj) = paths else {
+        return luxcheck::run::default_dataset().map(|p| vec![p]).map_err(|e| Failure::from_anyhow(e).into_pyerr());
+    };
+    if let Ok(p) = obj.extract::<PathBuf>() {
+        return Ok(vec![p]);
+    }
+    let list: Vec<PathBuf> = obj
+        .extract()
+        .map_err(|_| bad_argument("paths", "expected a manifest or folder (str or os.PathLike), a list of them, or None for the bundled dataset"))?;
+    if list.is_empty() {
+        return Err(bad_argument("paths", "an empty list: expected at least one manifest or folder"));
+    }
+    Ok(list)
+}
+
+/// Calibration methods: a name, comma-separated names or a list of names; None is the CLI's
+/// default (exact, lagarde2016).
+fn methods_arg(methods: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<IlluminanceMethod>> {
+    let Some(obj) = methods else {
+        return Ok(RunParameters::default().methods);
+    };
+    let names: Vec<String> = match obj.extract::<String>() {
+        Ok(s) => s.split(',').map(|x| x.trim().to_string()).collect(),
+        Err(_) => obj.extract().map_err(|_| bad_argument("methods", "expected a method name or a list of names (exact, lagarde2016, pixel_centre)"))?,
+    };
+    if names.is_empty() {
+        return Err(bad_argument("methods", "an empty list: expected at least one of exact, lagarde2016, pixel_centre"));
+    }
+    names.iter().map(|n| n.parse().map_err(|e: String| bad_argument("methods", e))).collect()
+}
+
+/// The process's SIGINT and SIGTERM dispositions, put back when dropped.
+///
+/// `luxcheck::run::run` installs signal-hook handlers for both signals (the CLI's "first signal
+/// finishes the captures in flight") and never removes them. In a Python process that would
+/// outlive the call: SIGTERM would no longer end the interpreter. The handler stays in force
+/// during the first `check()` (Ctrl-C then stops scheduling captures, and Python's own SIGINT
+/// handler, which signal-hook chains to, raises KeyboardInterrupt after the call); afterwards
+/// Python's dispositions are back.
+struct SignalDispositions(Vec<(libc::c_int, libc::sigaction)>);
+
+impl SignalDispositions {
+    fn save() -> Self {
+        let saved = [libc::SIGINT, libc::SIGTERM]
+            .into_iter()
+            .filter_map(|sig| {
+                // SAFETY: sigaction with a null new action only reads the current one into `old`.
+                let mut old: libc::sigaction = unsafe { std::mem::zeroed() };
+                (unsafe { libc::sigaction(sig, std::ptr::null(), &mut old) } == 0).then_some((sig, old))
+            })
+            .collect();
+        Self(saved)
+    }
+}
+
+impl Drop for SignalDispositions {
+    fn drop(&mut self) {
+        for (sig, old) in &self.0 {
+            // SAFETY: restores a disposition read by `save` (a valid sigaction).
+            unsafe { libc::sigaction(*sig, old, std::ptr::null_mut()) };
+        }
+    }
+}
+
+/// A cell of results.csv as a Python value: float (finite), int, str, or None (empty cell).
+fn cell_to_python<'py>(py: Python<'py>, cell: Cell) -> PyResult<Bound<'py, PyAny>> {
+    match cell {
+        Cell::Float(v) => v.filter(|x| x.is_finite()).into_bound_py_any(py),
+        Cell::Count(v) => v.into_bound_py_any(py),
+        Cell::Text(v) => v.into_bound_py_any(py),
+    }
+}
+
+/// The results of checking capture manifests (what `luxcheck run` writes to a report folder):
+/// `rows` (one dict per capture × frame × method, keyed by results.csv's columns, values typed:
+/// float, int, str, or None for an empty cell), `summary` (the summary.json object),
+/// `to_pandas()`, `write_report(dir)`, `status` and `output`.
+#[pyclass(module = "luxcheck", frozen)]
+struct Results {
+    summary: RunSummary,
+    output: Option<PathBuf>,
+}
+
+#[pymethods]
+impl Results {
+    /// One dict per result row, keyed by results.csv's columns in order (`columns`); each
+    /// value is the cell the CSV writes, typed: float, int, str, or None for an empty cell.
+    #[getter]
+    fn rows<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.summary
+            .rows
+            .iter()
+            .map(|row| {
+                let d = PyDict::new(py);
+                for column in COLUMNS {
+                    d.set_item(column.name, cell_to_python(py, column.cell(row))?)?;
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// results.csv's column names, in order (luxcheck::results::columns::COLUMNS).
+    #[getter]
+    fn columns(&self) -> Vec<&'static str> {
+        luxcheck::results::columns::header()
+    }
+
+    /// The run summary: the object summary.json holds (tool, started, seconds, inputs,
+    /// parameters, counts, rows with their flags' evidence, explanations and timings).
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.summary)
+    }
+
+    /// How the run came out, worst first: "error" (a capture could not be checked), "failed"
+    /// (a row's tier is worse than required), "inconclusive", or "passed".
+    #[getter]
+    fn status(&self) -> &'static str {
+        match luxcheck::run::status(&self.summary) {
+            Status::Error => "error",
+            Status::Failed => "failed",
+            Status::Inconclusive => "inconclusive",
+            Status::Passed => "passed",
+        }
+    }
+
+    /// The run folder given as check(output=…), or None (the run went to a temporary folder,
+    /// removed afterwards).
+    #[getter]
+    fn output(&self) -> Option<PathBuf> {
+        self.output.clone()
+    }
+
+    /// The rows as a pandas.DataFrame with results.csv's columns (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py
+            .import("pandas")
+            .map_err(|e| PyImportError::new_err(format!("Results.to_pandas needs pandas (pip install pandas): {e}")))?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", self.columns())?;
+        pandas.call_method("DataFrame", (self.rows(py)?,), Some(&kwargs))
+    }
+
+    /// Writes the report folder `luxcheck run` writes (results.csv, summary.json, summary.md,
+    /// junit.xml, run-level plots, report.html) into dir, created if missing; the files are
+    /// staged and renamed into place, so an error leaves dir as it was.
+    fn write_report(&self, py: Python<'_>, dir: PathBuf) -> PyResult<()> {
+        let summary = &self.summary;
+        detached(py, move || {
+            std::fs::create_dir_all(&dir)
+                .map_err(|e| Failure::from_anyhow(anyhow::Error::new(e).context(format!("cannot create output folder {}", dir.display()))))?;
+            luxcheck::report::write_run_outputs(&dir, summary).map_err(Failure::from_error)
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.summary.rows.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<luxcheck.Results: {} rows, {} captures, {}>", self.summary.counts.rows, self.summary.counts.captures, self.status())
+    }
+}
+
+/// Checks capture manifests as `luxcheck run` does (calibrate each HDRI to its lux reading,
+/// image it through the ISO 12232 camera model with each raw frame's settings, compare with the
+/// frame, explain the disagreement) and returns the Results.
+///
+/// paths: a manifest (*.toml), a folder of them, a list of those, or None for the bundled
+/// dataset (datasets/ in the current folder or the source checkout). methods: a name or a list
+/// (default exact and lagarde2016). require_tier: the worst tier that passes (A ≤ 5 %, B ≤ 10 %,
+/// C ≤ 25 %). seed, bootstrap, mc_samples, explain: as `luxcheck run`'s --seed, --bootstrap,
+/// --mc-samples, --no-explain. output: the run folder (journal, report); None runs in a
+/// temporary folder removed afterwards. plots: per-frame plots (needs output). errors="raise":
+/// a capture that could not be checked (a broken manifest, a missing or unreadable file) is a
+/// ValueError listing every such capture, with the Results as its `results` attribute;
+/// errors="rows" returns them as rows with verdict "error", as the CLI reports them. A path
+/// that does not exist is FileNotFoundError; a folder without manifests, or an output folder
+/// holding another run's journal, is ValueError.
+///
+/// Reference: Lagarde et al. (2016) calibration; ISO 12232:2019 §6.2 exposure. Library:
+/// luxcheck::run::run.
+#[pyfunction]
+#[pyo3(signature = (paths = None, require_tier = "B", methods = None, explain = true, seed = DEFAULT_SEED, bootstrap = 1000, mc_samples = DEFAULT_MC_SAMPLES, output = None, plots = false, errors = "raise"), text_signature = "(paths=None, require_tier='B', methods=None, explain=True, seed=29738220, bootstrap=1000, mc_samples=1000, output=None, plots=False, errors='raise')")]
+#[allow(clippy::too_many_arguments)]
+fn check(
+    py: Python<'_>,
+    paths: Option<&Bound<'_, PyAny>>,
+    require_tier: &str,
+    methods: Option<&Bound<'_, PyAny>>,
+    explain: bool,
+    seed: u64,
+    bootstrap: usize,
+    mc_samples: usize,
+    output: Option<PathBuf>,
+    plots: bool,
+    errors: &str,
+) -> PyResult<Results> {
+    let require_tier = Tier::from_name(require_tier)
+        .ok_or_else(|| bad_argument("require_tier", format!("`{require_tier}` is not a tier: expected A, B or C")))?;
+    let raise = match errors {
+        "raise" => true,
+        "rows" => false,
+        other => return Err(bad_argument("errors", format!("`{other}`: expected \"raise\" or \"rows\""))),
+    };
+    if plots && output.is_none() {
+        return Err(bad_argument("plots", "per-frame plots need output= (a folder to keep them in)"));
+    }
+    let inputs = paths_arg(paths)?;
+    let parameters = RunParameters {
+        methods: methods_arg(methods)?,
+        require_tier,
+        compare: CompareOptions { bootstrap_samples: bootstrap, seed, ..Default::default() },
+        explain,
+        mc_samples,
+        plots,
+        lensfun_db: None,
+    };
+    let out = output.clone();
+    let summary = detached(py, move || {
+        let temp = match &out {
+            Some(_) => None,
+            None => Some(tempfile::Builder::new().prefix("luxcheck-check-").tempdir().map_err(Failure::from_error)?),
+        };
+        let folder = out.or_else(|| temp.as_ref().map(|t| t.path().to_path_buf())).unwrap_or_default();
+        let request = RunRequest { inputs, output: folder, parameters, shard: None, resume: false, junit: None, quiet: true };
+        let _signals = SignalDispositions::save();
+        // luxcheck::run's own errors are messages about what it was given (no manifests in a
+        // folder, an output folder holding another run's journal): bad input, ValueError.
+        luxcheck::run::run(&request).map(|outcome| outcome.summary).map_err(|e| Failure::from_anyhow_or(e, Kind::BadInput))
+    })?;
+    let failed: Vec<String> = summary
+        .rows
+        .iter()
+        .filter(|r| r.verdict == VERDICT_ERROR)
+        .map(|r| format!("{} ({}): {}", r.capture_id, r.manifest, r.error.as_deref().unwrap_or("error")))
+        .collect();
+    let results = Results { summary, output };
+    if raise && !failed.is_empty() {
+        let err = PyValueError::new_err(format!("{} of {} rows could not be checked:\n  {}", failed.len(), results.summary.rows.len(), failed.join("\n  ")));
+        err.value(py).setattr("results", Py::new(py, results)?)?;
+        return Err(err);
+    }
+    Ok(results)
+}
+
+/// A run to compare: a Results, a run folder or a summary.json path.
+fn summary_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, name: &str) -> PyResult<RunSummary> {
+    if let Ok(r) = obj.cast::<Results>() {
+        return Ok(r.get().summary.clone());
+    }
+    let path: PathBuf = obj
+        .extract()
+        .map_err(|_| bad_argument(name, "expected a luxcheck.Results, a run folder or a summary.json path"))?;
+    detached(py, move || RunSummary::read(&path).map_err(Failure::from_error))
+}
+
+/// The regression gate of `luxcheck compare BASELINE CURRENT`: the result rows of two runs
+/// matched by capture, frame and method, every results.csv column compared by its rule
+/// (relative ≤ tolerance for ratios, scales and illuminances; absolute ≤ abs_tolerance for log2
+/// statistics and fractions; exact for inputs; any difference for text). Returns the changes, a
+/// list of dicts with keys row, metric, baseline, current, why (empty: no change). baseline and
+/// current: a Results, a run folder or a summary.json.
+///
+/// Library: luxcheck::report::regression::compare_runs.
+#[pyfunction]
+#[pyo3(signature = (baseline, current, tolerance = 0.002, abs_tolerance = 0.005))]
+fn compare<'py>(
+    py: Python<'py>,
+    baseline: &Bound<'py, PyAny>,
+    current: &Bound<'py, PyAny>,
+    tolerance: f64,
+    abs_tolerance: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let tol = Tolerances { relative: tolerance, absolute: abs_tolerance };
+    tol.validate().map_err(|e| PyValueError::new_err(e.replace("--abs-tolerance", "abs_tolerance").replace("--tolerance", "tolerance")))?;
+    let base = summary_arg(py, baseline, "baseline")?;
+    let cur = summary_arg(py, current, "current")?;
+    let regression = detached(py, move || Ok(compare_runs(&base, &cur, tol)))?;
+    to_python(py, &regression.changes)
+}
+
 /// Panics inside the machinery every binding calls through, so that the tests can show a
 /// Rust panic is raised as LuxcheckError (and the interpreter goes on). Not public API.
 #[pyfunction]
@@ -760,6 +1060,9 @@ fn _luxcheck(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_exr, m)?)?;
     m.add_function(wrap_pyfunction!(inspect, m)?)?;
     m.add_function(wrap_pyfunction!(develop, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_class::<Results>()?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
     Ok(())
 }

@@ -23,6 +23,10 @@ def native_functions() -> dict[str, object]:
     return {n: f for n, f in vars(_luxcheck).items() if callable(f) and not isinstance(f, type)}
 
 
+def results_members() -> dict[str, object]:
+    return {n: m for n, m in vars(_luxcheck.Results).items() if not n.startswith("_")}
+
+
 def test_stub_declares_every_native_function_and_nothing_else():
     stub = {n for n, d in stub_definitions().items() if isinstance(d, ast.FunctionDef)}
     assert stub == set(native_functions())
@@ -33,6 +37,19 @@ def test_stub_docstrings_are_the_runtime_docstrings():
     for name, f in native_functions().items():
         assert inspect.cleandoc(ast.get_docstring(defs[name]) or "") == inspect.cleandoc(f.__doc__ or ""), name
     assert inspect.cleandoc(ast.get_docstring(defs["LuxcheckError"])) == inspect.cleandoc(luxcheck.LuxcheckError.__doc__)
+    assert inspect.cleandoc(ast.get_docstring(defs["Results"])) == inspect.cleandoc(luxcheck.Results.__doc__)
+
+
+def test_stub_declares_every_results_member_with_its_docstring():
+    stub = {n.name: n for n in defs_of_class("Results") if not n.name.startswith("_")}
+    runtime = results_members()
+    assert set(stub) == set(runtime)
+    for name, member in runtime.items():
+        assert inspect.cleandoc(ast.get_docstring(stub[name]) or "") == inspect.cleandoc(member.__doc__ or ""), name
+
+
+def defs_of_class(name: str) -> list[ast.FunctionDef]:
+    return [n for n in stub_definitions()[name].body if isinstance(n, ast.FunctionDef)]
 
 
 def test_stub_parameters_are_the_runtime_parameters():
@@ -55,8 +72,8 @@ def test_submodule_names_are_reachable_from_the_top_level():
         for name in module.__all__:
             assert getattr(luxcheck, name) is getattr(module, name), (module.__name__, name)
             assert name in luxcheck.__all__
-    public = {n for n in native_functions() if not n.startswith("_")}
-    exported = set(photometry.__all__) | set(image.__all__) | set(raw.__all__)
+    public = {n for n in native_functions() if not n.startswith("_")} | {"Results"}
+    exported = set(photometry.__all__) | set(image.__all__) | set(raw.__all__) | set(harness.__all__)
     assert public == exported, public ^ exported
 
 
@@ -72,6 +89,9 @@ def test_the_issue_lists_api_is_present():
         "write_exr",
         "inspect",
         "develop",
+        "check",
+        "compare",
+        "Results",
         "LuxcheckError",
     ]:
         assert hasattr(luxcheck, name), name

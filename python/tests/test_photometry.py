@@ -270,19 +270,21 @@ def test_exposure_defaults_are_colour_hdris():
     assert luxcheck.illuminance_to_exposure_value(2.5, 100) == 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="library: photometry::exposure::arithmetic_mean_focal_plane_exposure uses q = 0.65 "
-    "(ISO 12232's rounded form) where colour-hdri 0.2.6 uses q_factor() = 0.6515748…: 0.242 % apart",
-)
 def test_arithmetic_mean_focal_plane_exposure_equals_colour_hdri():
     reference = float(colour_hdri.exposure.arithmetic_mean_focal_plane_exposure(4000, 8, 1 / 250))
     assert relative_error(luxcheck.arithmetic_mean_focal_plane_exposure(4000, 8, 1 / 250), reference) < REL
+    rng = np.random.default_rng(7)
+    for L, A, t in zip(rng.uniform(1, 1e5, 20), rng.uniform(1, 22, 20), rng.uniform(1e-4, 1, 20)):
+        reference = float(colour_hdri.exposure.arithmetic_mean_focal_plane_exposure(L, A, t))
+        assert relative_error(luxcheck.arithmetic_mean_focal_plane_exposure(L, A, t), reference) < REL
 
 
-def test_arithmetic_mean_focal_plane_exposure_is_iso_12232s_rounded_form():
-    # ISO 12232:2019 §4: H_a = 0.65 L_a t / A², computed by hand.
-    assert relative_error(luxcheck.arithmetic_mean_focal_plane_exposure(4000, 8, 1 / 250), 0.65 * 4000 / 250 / 64) < 1e-15
+def test_arithmetic_mean_focal_plane_exposure_uses_the_exact_lens_factor_not_0_65():
+    # ISO 12232:2019 §4 with q = π T f_v cos⁴θ / 4 (T = 0.9, f_v = 0.98, θ = 10°) computed by
+    # hand, not the standard's rounded q = 0.65 (0.242 % lower). Tolerance: a few ulps.
+    q = np.pi * 0.9 * 0.98 * np.cos(np.radians(10)) ** 4 / 4
+    assert relative_error(luxcheck.arithmetic_mean_focal_plane_exposure(4000, 8, 1 / 250), q * 4000 / 250 / 64) < 1e-15
+    assert relative_error(luxcheck.arithmetic_mean_focal_plane_exposure(4000, 8, 1 / 250), 0.65 * 4000 / 250 / 64) > 2e-3
 
 
 def test_exposure_multipliers_are_the_expose_commands_conventions():

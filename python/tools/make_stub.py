@@ -46,8 +46,30 @@ S = {
  "write_exr": '(path: PathLike, image: FloatImage, colourspace: Colourspace = "sRGB", half: bool = False, attributes: Optional[Mapping[str, str]] = None) -> None',
  "inspect": '(raw_path: PathLike) -> dict[str, Any]',
  "develop": '(raw_path: PathLike, demosaic: Literal["superpixel", "bilinear"] = "superpixel", colourspace: Colourspace = "sRGB", white_balance: bool = True, white_level: Union[int, Literal["auto"], None] = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]',
+ "check": '(paths: Union[PathLike, Sequence[PathLike], None] = None, require_tier: Literal["A", "B", "C"] = "B", methods: Union[Method, Sequence[Method], None] = None, explain: bool = True, seed: int = 29738220, bootstrap: int = 1000, mc_samples: int = 1000, output: Optional[PathLike] = None, plots: bool = False, errors: Literal["raise", "rows"] = "raise") -> Results',
+ "compare": '(baseline: Union[Results, PathLike], current: Union[Results, PathLike], tolerance: float = 0.002, abs_tolerance: float = 0.005) -> list[Change]',
  "_test_panic": '(message: str) -> None',
 }
+# The Results class: its doc comment and its methods' (indented /// blocks in `impl Results`).
+cls = re.search(r'((?:^///.*\n)+)#\[pyclass[^\n]*\]\nstruct Results', src, re.M)
+class_doc = "\n".join(l[4:] if l.startswith('/// ') else l[3:] for l in cls.group(1).splitlines()).strip()
+impl = src[src.index('impl Results {'):]
+impl = impl[:impl.index('\n}\n')]
+methods = {}
+for m in re.finditer(r'((?:^    ///.*\n)+)((?:^    #\[.*\n)*)^    fn (\w+)', impl, re.M):
+    block, attrs, fname = m.groups()
+    lines = [l[8:] if l.startswith('    /// ') else l[7:] for l in block.splitlines()]
+    methods[fname] = ('#[getter]' in attrs, "\n".join(lines).strip())
+M = {
+ "rows": 'list[dict[str, Union[float, int, str, None]]]',
+ "columns": 'list[str]',
+ "summary": 'dict[str, Any]',
+ "status": 'Literal["error", "failed", "inconclusive", "passed"]',
+ "output": 'Optional[str]',
+ "to_pandas": '(self) -> Any',
+ "write_report": '(self, dir: PathLike) -> None',
+}
+assert set(methods) == set(M), set(methods) ^ set(M)
 missing = set(docs) ^ set(S)
 assert not missing, missing
 out = ['''"""Type stub of luxcheck's native module (PyO3). The docstrings are the functions' runtime
@@ -55,7 +77,7 @@ __doc__ (python/tests/test_api.py holds them equal); they cite the references th
 library's doc comments cite."""
 
 from os import PathLike as _PathLike
-from typing import Any, Literal, Mapping, Optional, Protocol, TypedDict, TypeVar, Union
+from typing import Any, Literal, Mapping, Optional, Protocol, Sequence, TypedDict, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -77,6 +99,13 @@ class ExposureMultiplier(TypedDict):
     formula: str
     multiplier: float
 
+class Change(TypedDict):
+    row: str
+    metric: str
+    baseline: str
+    current: str
+    why: str
+
 __version__: str
 METHODS: list[str]
 COLOURSPACES: list[str]
@@ -84,6 +113,19 @@ COLOURSPACES: list[str]
 class LuxcheckError(Exception):
     """''' + "".join(re.findall(r'"([^"]*)"', exc.group(1))).replace('\\\n     ', '').replace('\\\n', '') + '''"""
 ''']
+def indent(doc, n):
+    """The docstring body indented by n, closing quotes on their own line when it has several."""
+    pad = ' ' * n
+    body = doc.replace('\\', '\\\\').replace('\n', '\n' + pad).replace('\n' + pad + '\n', '\n\n')
+    return body + ('\n' + pad if '\n' in doc else '')
+
+out.append('\nclass Results:\n    """' + indent(class_doc, 4) + '"""\n')
+for name, (getter, doc) in methods.items():
+    if getter:
+        out.append(f'\n    @property\n    def {name}(self) -> {M[name]}:\n        """' + indent(doc, 8) + '"""\n')
+    else:
+        out.append(f'\n    def {name}{M[name]}:\n        """' + indent(doc, 8) + '"""\n')
+out.append('\n    def __len__(self) -> int: ...\n')
 for name, sig in S.items():
     doc = docs[name].replace('\\', '\\\\')
     out.append(f'\ndef {name}{sig}:\n    """' + doc.replace('\n', '\n    ').replace('\n    \n', '\n\n') + '\n    """\n')

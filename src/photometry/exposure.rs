@@ -377,10 +377,18 @@ pub fn saturation_luminance(
         / (lens.q() * exposure_time * focal_length.powi(2))
 }
 
-/// Arithmetic mean focal plane exposure `H_a = 0.65 L_a t / A²` (ISO 12232:2019 §4,
-/// simplified with the standard q = 0.65; colour-hdri `arithmetic_mean_focal_plane_exposure`).
+/// Arithmetic mean focal plane exposure `H_a = q L_a t / A²` of a camera focused at infinity
+/// (F = i), without flare, q from the default lens parameters (T = 0.9, f_v = 0.98, θ = 10°:
+/// q = 0.6515748344849076, which ISO 12232:2019 §4 rounds to 0.65). This is colour-hdri's
+/// `arithmetic_mean_focal_plane_exposure` (`focal_plane_exposure(L_a, A, t, 1, 1, 0, 0.9, 0.98,
+/// 10)`), whose docstring example is the value below.
+///
+/// ```
+/// let h = luxcheck::photometry::exposure::arithmetic_mean_focal_plane_exposure(4000.0, 8.0, 1.0 / 250.0);
+/// assert!((h / 0.1628937086212269 - 1.0).abs() < 1e-15);
+/// ```
 pub fn arithmetic_mean_focal_plane_exposure(luminance: f64, f_number: f64, exposure_time: f64) -> f64 {
-    0.65 * luminance * exposure_time / f_number.powi(2)
+    focal_plane_exposure(luminance, f_number, exposure_time, 1.0, 1.0, 0.0, LensParameters::default())
 }
 
 /// Exposure index `EI = 10 / H_a` (ISO 12232:2019 §4; colour-hdri `exposure_index_values`).

@@ -4,6 +4,7 @@
 //! - [`exif`]: exposure metadata from EXIF with exact rationals (`read_exif_exposure`).
 //! - [`decode`]: rawler calls with panics contained.
 //! - [`metadata`]: exposure + sensor layout of a frame (`read_metadata`).
+//! - [`inspect`]: the inspect report of a frame (`inspect_report`, `luxcheck inspect`).
 //! - [`linearise`], [`demosaic`]: the pure maths of development.
 //! - [`linear_raw`]: LinearRaw (3 samples per pixel) DNG development.
 //! - [`develop`]: raw file → linear RGB [`crate::image::Image`] + saturation mask (`develop`).
@@ -19,6 +20,7 @@ pub mod demosaic;
 pub mod develop;
 pub mod dng;
 pub mod exif;
+pub mod inspect;
 pub mod ldr;
 pub mod linear_raw;
 pub mod linearise;
