@@ -34,6 +34,7 @@ import json
 import os
 import platform
 import re
+import resource
 import subprocess
 import tempfile
 import threading
@@ -95,21 +96,37 @@ def rust_bench_seconds() -> dict[str, float]:
     return times
 
 
-def check_and_cli_seconds(repeat: int, binary: Path) -> tuple[float, float]:
+def check_and_cli_seconds(repeat: int, binary: Path) -> dict[str, float]:
     """Best-of-`repeat` wall times of luxcheck.check() and of `luxcheck run` on the default
     dataset with the same parameters (default bootstrap and explanation, no per-frame plots),
-    alternated so both see the same load."""
+    alternated so both see the same load; also each one's least CPU time (user + system, all
+    threads), which the queue of a shared machine disturbs less than wall time."""
     dataset = REPO / "datasets" / "default"
-    t_py, t_cli = [], []
+    wall = {"py": [], "cli": []}
+    cpu = {"py": [], "cli": []}
+
+    def usage(who):
+        r = resource.getrusage(who)
+        return r.ru_utime + r.ru_stime
+
     with tempfile.TemporaryDirectory(prefix="bench-python-") as tmp:
         for k in range(repeat):
-            t0 = time.perf_counter()
+            c0, t0 = usage(resource.RUSAGE_CHILDREN), time.perf_counter()
             subprocess.run([str(binary), "--quiet", "run", str(dataset), "--no-plots", "-o", f"{tmp}/cli{k}"], capture_output=True)
-            t_cli.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
+            wall["cli"].append(time.perf_counter() - t0)
+            cpu["cli"].append(usage(resource.RUSAGE_CHILDREN) - c0)
+            c0, t0 = usage(resource.RUSAGE_SELF), time.perf_counter()
             luxcheck.check(dataset)
-            t_py.append(time.perf_counter() - t0)
-    return min(t_py), min(t_cli)
+            wall["py"].append(time.perf_counter() - t0)
+            cpu["py"].append(usage(resource.RUSAGE_SELF) - c0)
+    return {
+        "check_default_dataset_s": min(wall["py"]),
+        "cli_run_default_dataset_s": min(wall["cli"]),
+        "check_over_cli": min(wall["py"]) / min(wall["cli"]),
+        "check_cpu_s": min(cpu["py"]),
+        "cli_run_cpu_s": min(cpu["cli"]),
+        "check_over_cli_cpu": min(cpu["py"]) / min(cpu["cli"]),
+    }
 
 
 def cpu_name() -> str:
@@ -167,14 +184,11 @@ def main() -> int:
     per_call = best_of(5, lambda: [luxcheck.upper_hemisphere_illuminance(one, "lagarde2016") for _ in range(calls)]) / calls
     scalar = best_of(5, lambda: [luxcheck.exposure_value_100(8.0, 0.004, 400.0) for _ in range(calls)]) / calls
 
-    t_check, t_cli = check_and_cli_seconds(args.check_repeat, args.luxcheck)
+    figures.update(check_and_cli_seconds(args.check_repeat, args.luxcheck))
     figures["load_average_end"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
 
     figures.update(
         {
-            "check_default_dataset_s": t_check,
-            "cli_run_default_dataset_s": t_cli,
-            "check_over_cli": t_check / t_cli,
             "luxcheck_python_lagarde2016_s": t_py["lagarde2016"],
             "luxcheck_python_exact_s": t_py["exact"],
             "colour_hdri_lagarde2016_s": t_hdri,
@@ -212,7 +226,14 @@ def main() -> int:
     print(f"| **per-call time, 1×1 array** | **{per_call * 1e6:.2f} µs** | ≤ 20 µs |")
     print(f"| per-call time, scalar exposure_value_100 | {scalar * 1e6:.3f} µs | |")
     print(f"| two E_v calls in two threads / one call | {figures['two_threads_over_one_call']:.2f}× | (≈ 2: one call already uses every core) |")
-    print(f"| check() / `luxcheck run`, default dataset (no plots) | {t_check:.2f} s / {t_cli:.2f} s = **{figures['check_over_cli']:.2f}×** | ≤ 1.2× |")
+    print(
+        f"| check() / `luxcheck run`, default dataset (no plots), wall | {figures['check_default_dataset_s']:.2f} s / "
+        f"{figures['cli_run_default_dataset_s']:.2f} s = **{figures['check_over_cli']:.2f}×** | ≤ 1.2× |"
+    )
+    print(
+        f"| check() / `luxcheck run`, CPU (user + system) | {figures['check_cpu_s']:.2f} s / "
+        f"{figures['cli_run_cpu_s']:.2f} s = {figures['check_over_cli_cpu']:.2f}× | |"
+    )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")

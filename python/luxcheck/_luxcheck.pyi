@@ -3,6 +3,7 @@ __doc__ (python/tests/test_api.py holds them equal); they cite the references th
 library's doc comments cite."""
 
 from os import PathLike as _PathLike
+from pathlib import Path
 from typing import Any, Literal, Mapping, Optional, Protocol, Sequence, TypedDict, TypeVar, Union
 
 import numpy as np
@@ -69,7 +70,7 @@ class Results:
         """
 
     @property
-    def output(self) -> Optional[str]:
+    def output(self) -> Optional[Path]:
         """The run folder given as check(output=…), or None (the run went to a temporary folder,
         removed afterwards).
         """

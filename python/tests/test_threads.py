@@ -1,5 +1,15 @@
 """The GIL is released while the library computes, so Python threads run in parallel.
 
+Two luxcheck calls in two threads (test_two_luxcheck_calls_run_concurrently): luxcheck.compare
+of two large summary.json files, whose work (reading and parsing both files, matching and
+comparing every row) is sequential Rust with the GIL released. With the GIL released the two
+calls overlap on the 2 cores, wall ≈ one call; with it held, wall ≈ 2 × one call. Assertion:
+two concurrent calls < 1.6 × one call, one and two calls measured in the same test (best of 3
+each). The machine is shared with other agents' builds, so a failed measurement is retried up
+to 3 times before the test fails (each attempt's figures are in the failure message).
+
+A luxcheck call beside Python code (test_python_code_runs_while_a_luxcheck_call_computes):
+
 luxcheck's integrators are themselves parallel (rayon over rows, both cores of this machine),
 so two concurrent luxcheck calls on 2 cores take about as long as two calls in a row whether
 or not the GIL is released: both cores are busy either way. What the GIL decides is whether
@@ -11,17 +21,25 @@ pure-Python loop of the same length in another:
 * GIL held: the loop waits for the call, wall ≈ call + loop ≈ 2 × max.
 
 Assertion: wall < 1.6 × max(call, loop), each time the best of 3 (other processes share the
-machine; the best run is the least disturbed one). scripts/bench_python.py also measures two
-luxcheck calls in two threads with the default thread pool.
+machine; the best run is the least disturbed one), the whole measurement retried up to 3
+times. scripts/bench_python.py also measures two E_v calls in two threads with the default
+thread pool.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
+import threading
+import time
+from pathlib import Path
+
+import luxcheck
+from conftest import REPO, require
 
 SCRIPT = textwrap.dedent(
     """
@@ -69,8 +87,62 @@ SCRIPT = textwrap.dedent(
 
 def test_python_code_runs_while_a_luxcheck_call_computes():
     env = dict(os.environ, RAYON_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, check=True)
-    t = json.loads(out.stdout)
-    assert t["call"] >= 0.3 or t["height"] >= 8192, t
-    longer = max(t["call"], t["loop"])
-    assert t["both"] < 1.6 * longer, f"call and Python loop did not overlap: {t}"
+    attempts = []
+    for _ in range(3):  # the machine is shared: retry a disturbed measurement
+        out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, check=True)
+        t = json.loads(out.stdout)
+        assert t["call"] >= 0.3 or t["height"] >= 8192, t
+        attempts.append(t)
+        if t["both"] < 1.6 * max(t["call"], t["loop"]):
+            return
+    raise AssertionError(f"call and Python loop did not overlap in 3 attempts: {attempts}")
+
+def best_of(n, f) -> float:
+    times = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def big_summaries(tmp_path: Path, copies: int) -> tuple[Path, Path]:
+    """Two equal summary.json files of `copies` × the rows of one checked capture."""
+    capture = require(REPO / "datasets" / "default" / "clean-overcast", "the bundled dataset")
+    one = tmp_path / "one"
+    luxcheck.check(capture, bootstrap=20).write_report(one)
+    summary = json.loads((one / "summary.json").read_text(encoding="utf-8"))
+    rows = summary["rows"]
+    summary["rows"] = [dict(r, capture_id=f"{r['capture_id']}-{k}") for k in range(copies) for r in rows]
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps(summary), encoding="utf-8")
+    shutil.copy(a, b)
+    return a, b
+
+
+def test_two_luxcheck_calls_run_concurrently(tmp_path):
+    copies = 100
+    while True:
+        a, b = big_summaries(tmp_path, copies)
+        call = lambda: luxcheck.compare(a, b)  # noqa: E731
+        assert call() == []
+        if best_of(1, call) >= 0.3 or copies >= 64000:
+            break
+        copies *= 2
+
+    def two():
+        threads = [threading.Thread(target=call) for _ in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+
+    attempts = []
+    for _ in range(3):
+        one, both = best_of(3, call), best_of(3, two)
+        attempts.append(dict(one=round(one, 3), two=round(both, 3), ratio=round(both / one, 2)))
+        if both < 1.6 * one:
+            print(f"compare() of {2 * copies} rows: {attempts}")
+            break
+    else:
+        raise AssertionError(f"two concurrent compare() calls took ≥ 1.6 × one call in 3 attempts: {attempts} (rows: {2 * copies})")

@@ -65,7 +65,7 @@ M = {
  "columns": 'list[str]',
  "summary": 'dict[str, Any]',
  "status": 'Literal["error", "failed", "inconclusive", "passed"]',
- "output": 'Optional[str]',
+ "output": 'Optional[Path]',
  "to_pandas": '(self) -> Any',
  "write_report": '(self, dir: PathLike) -> None',
 }
@@ -77,6 +77,7 @@ __doc__ (python/tests/test_api.py holds them equal); they cite the references th
 library's doc comments cite."""
 
 from os import PathLike as _PathLike
+from pathlib import Path
 from typing import Any, Literal, Mapping, Optional, Protocol, Sequence, TypedDict, TypeVar, Union
 
 import numpy as np
