@@ -73,3 +73,21 @@ pub fn run_outcome(summary: &RunSummary, out_dir: &Path, seconds: f64) -> anyhow
     });
     Ok(Outcome { json, human, exit_code })
 }
+
+/// Exit code: an environment fault (disk full, quota, read-only file system, permission, I/O
+/// error) stopped the run while writing its outputs; see [`crate::util::fault`].
+pub const EXIT_ENVIRONMENT: u8 = crate::util::fault::EXIT_ENVIRONMENT;
+
+/// The outcome of a run stopped by an environment fault: the whole message on stderr (path,
+/// errno, what to do), the fields in JSON, exit [`EXIT_ENVIRONMENT`].
+pub fn environment_outcome(err: &anyhow::Error, fault: &crate::util::fault::EnvFault, out_dir: &Path) -> Outcome {
+    eprintln!("error: {err:#}\nto continue: `luxcheck run --resume -o {}` with the same inputs and flags once the fault is fixed", out_dir.display());
+    let json = serde_json::json!({
+        "output": out_dir.display().to_string(),
+        "error": format!("{err:#}"),
+        "errno": fault.errno,
+        "path": fault.path.display().to_string(),
+        "exit_code": EXIT_ENVIRONMENT,
+    });
+    Outcome { json, human: String::new(), exit_code: EXIT_ENVIRONMENT }
+}

@@ -76,7 +76,13 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
         plots: !args.no_plots,
     };
     let request = RunRequest { inputs, output, parameters, shard, resume: args.resume, junit: args.junit.clone(), quiet: global.quiet };
-    let outcome = crate::run::run(&request)?;
+    let outcome = match crate::run::run(&request) {
+        Ok(o) => o,
+        Err(e) => match crate::run::fault::find(&e, "writing the run's outputs") {
+            Some(f) => return Ok(super::outcome::environment_outcome(&e, &f, &request.output)),
+            None => return Err(e),
+        },
+    };
     let mut out = run_outcome(&outcome.summary, &outcome.out_dir, outcome.seconds)?;
     out.json["reused"] = serde_json::json!(outcome.reused);
     if !outcome.reused.is_empty() {

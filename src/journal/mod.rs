@@ -7,10 +7,18 @@
 //! [`Fingerprint`] of its inputs, which `--resume` compares), and an [`End`] record when the run
 //! stopped in an orderly way. A later record for the same capture replaces an earlier one.
 //!
-//! A crash can tear only the last line (appends are sequential and each is synced before the
-//! next): a last line without its newline, or one that does not parse, is dropped on read and
-//! reported in [`Journal::torn`]. A bad line before the last is corruption and an error that
-//! names the file and line.
+//! Each line carries the CRC32C of its content (`..., "crc32c": "xxxxxxxx"}`: the checksum of
+//! the line's JSON without that member, Castagnoli polynomial as in iSCSI, RFC 3720 §B.4, and in
+//! the write-ahead logs of PostgreSQL, etcd and Kafka). A crash can tear only the last line
+//! (appends are sequential and each is synced before the next): a last line without its
+//! newline is dropped on read and reported in [`Journal::torn`]. Any other line that fails its
+//! checksum or does not parse — wherever it is in the file — is skipped and reported in
+//! [`Journal::skipped`] (naming the line and, when it can still be read, the capture), and an
+//! earlier record of that capture is not trusted either: `--resume` checks it again. Only a
+//! bad header (line 1) makes the journal unreadable.
+//!
+//! Version 1 journals (no checksums) are refused with a message saying so, not migrated: their
+//! records cannot be told from corrupted ones.
 
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
@@ -24,7 +32,7 @@ use crate::results::ResultRow;
 /// File name of the journal inside a run folder.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
 /// Version of the journal format; a journal with another version is refused on read.
-pub const JOURNAL_VERSION: u32 = 1;
+pub const JOURNAL_VERSION: u32 = 2;
 /// The value of [`Header::format`] that marks a luxcheck journal.
 pub const JOURNAL_FORMAT: &str = "luxcheck-journal";
 
@@ -39,7 +47,7 @@ pub enum JournalError {
     },
     #[error("{path}: line {line}: {message}")]
     Corrupt { path: PathBuf, line: usize, message: String },
-    #[error("{path}: journal format version {found} (written by {tool}); this luxcheck {ours} reads version {expected}: re-run into a new folder, or use the luxcheck that wrote it", ours = env!("CARGO_PKG_VERSION"), expected = JOURNAL_VERSION)]
+    #[error("{path}: journal format version {found} (written by {tool}){why}; this luxcheck {ours} reads version {expected}: re-run into a new folder, or use the luxcheck that wrote it (`luxcheck report --from summary` still reads its summary.json)", ours = env!("CARGO_PKG_VERSION"), expected = JOURNAL_VERSION, why = if *found == 1 { ", whose records carry no checksums and so cannot be told from corrupted ones" } else { "" })]
     Version { path: PathBuf, found: u32, tool: String },
 }
 
@@ -160,6 +168,21 @@ pub struct End {
     pub input_set: Option<String>,
 }
 
+/// An environment fault (disk full, read-only, …) met while a capture's outputs were written:
+/// the capture's record that follows keeps its numbers but has no fingerprint, so `--resume`
+/// checks it again (and writes the plots that are missing).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct FaultRecord {
+    /// Capture id.
+    pub capture: String,
+    /// Manifest the capture came from.
+    pub manifest: String,
+    /// Symbolic errno (`ENOSPC`, `EROFS`, …).
+    pub errno: String,
+    /// What could not be written, with the operating system's message.
+    pub message: String,
+}
+
 /// A line of the journal.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(tag = "record", rename_all = "snake_case")]
@@ -167,6 +190,7 @@ pub enum Record {
     Header(Header),
     Capture(CaptureRecord),
     End(End),
+    Fault(FaultRecord),
 }
 
 /// A journal read back.
@@ -180,6 +204,63 @@ pub struct Journal {
     pub end: Option<End>,
     /// Bytes of a torn last record that were dropped (0 when the journal was intact).
     pub torn: usize,
+    /// Environment faults recorded while captures' outputs were written.
+    pub faults: Vec<FaultRecord>,
+    /// Lines skipped because they failed their checksum or did not parse (never the header).
+    pub skipped: Vec<Skipped>,
+}
+
+/// A journal line that was skipped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    /// 1-based line number.
+    pub line: usize,
+    /// The capture key the line names, when it can still be read.
+    pub capture: Option<(String, String)>,
+    /// Why: checksum mismatch, no checksum, not a record.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Skipped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.capture {
+            Some((id, m)) => write!(f, "line {} (capture `{id}` of {m}): {}", self.line, self.reason),
+            None => write!(f, "line {}: {}", self.line, self.reason),
+        }
+    }
+}
+
+pub use crate::util::crc32c;
+
+/// The member a line's checksum is appended as, before the closing brace.
+const CRC_MEMBER: &str = ",\"crc32c\":\"";
+/// Length of `,"crc32c":"xxxxxxxx"}`.
+const CRC_SUFFIX_LEN: usize = CRC_MEMBER.len() + 8 + 2;
+
+/// `json` (one JSON object) with its CRC32C appended as a last member `"crc32c"`.
+pub fn with_checksum(json: &[u8]) -> Vec<u8> {
+    let crc = crc32c(json);
+    let mut line = json[..json.len().saturating_sub(1)].to_vec();
+    line.extend_from_slice(format!("{CRC_MEMBER}{crc:08x}\"}}").as_bytes());
+    line
+}
+
+/// The JSON a checksummed line was made from, or why it is not one (no checksum member,
+/// checksum mismatch). `line` is without its newline.
+pub fn verify_checksum(line: &[u8]) -> Result<Vec<u8>, String> {
+    let n = line.len();
+    let member = CRC_MEMBER.as_bytes();
+    if n < CRC_SUFFIX_LEN + 1 || !line.ends_with(b"\"}") || &line[n - CRC_SUFFIX_LEN..n - CRC_SUFFIX_LEN + member.len()] != member {
+        return Err("no \"crc32c\" checksum at the end of the record".into());
+    }
+    let hex = std::str::from_utf8(&line[n - 10..n - 2]).ok().and_then(|h| u32::from_str_radix(h, 16).ok()).ok_or("a \"crc32c\" checksum that is not 8 hex digits")?;
+    let mut json = line[..n - CRC_SUFFIX_LEN].to_vec();
+    json.push(b'}');
+    let actual = crc32c(&json);
+    if actual != hex {
+        return Err(format!("checksum mismatch (crc32c {actual:08x}, recorded {hex:08x}): the record was changed after it was written"));
+    }
+    Ok(json)
 }
 
 impl Journal {
@@ -190,43 +271,57 @@ impl Journal {
         let corrupt = |line: usize, message: String| JournalError::Corrupt { path: path.to_path_buf(), line, message };
         let mut lines: Vec<&[u8]> = bytes.split_inclusive(|b| *b == b'\n').collect();
         let mut torn = 0;
-        let parse = |l: &[u8]| serde_json::from_slice::<Record>(l);
         if let Some(last) = lines.last() {
-            if !last.ends_with(b"\n") || parse(last).is_err() {
+            if !last.ends_with(b"\n") {
                 torn = last.len();
                 lines.pop();
             }
         }
-        let mut header = None;
-        let mut captures = Vec::new();
+        let first = lines.first().ok_or_else(|| corrupt(1, "empty journal: expected a header record".into()))?;
+        // Check the version before the checksum and the record's shape: another format may differ.
+        let v: serde_json::Value = serde_json::from_slice(first).map_err(|e| corrupt(1, format!("not a JSON record: {e}")))?;
+        if v.get("format").and_then(|f| f.as_str()) != Some(JOURNAL_FORMAT) {
+            return Err(corrupt(1, format!("expected a luxcheck journal header (\"format\": \"{JOURNAL_FORMAT}\")")));
+        }
+        let found = v.get("version").and_then(|x| x.as_u64()).unwrap_or(0) as u32;
+        if found != JOURNAL_VERSION {
+            let tool = v.get("tool").and_then(|t| t.as_str()).unwrap_or("an unknown tool").to_string();
+            return Err(JournalError::Version { path: path.to_path_buf(), found, tool });
+        }
+        let header = match verify_checksum(trim_newline(first)).map(|json| serde_json::from_slice::<Record>(&json)) {
+            Ok(Ok(Record::Header(h))) => h,
+            Ok(Ok(_)) => return Err(corrupt(1, "expected the header record first".into())),
+            Ok(Err(e)) => return Err(corrupt(1, format!("malformed header record: {e}"))),
+            Err(why) => return Err(corrupt(1, format!("the header record fails its check ({why}): its run's parameters cannot be trusted; re-run into a new folder"))),
+        };
+        let mut captures: Vec<CaptureRecord> = Vec::new();
         let mut end = None;
-        for (i, line) in lines.iter().enumerate() {
+        let mut faults = Vec::new();
+        let mut skipped = Vec::new();
+        for (i, line) in lines.iter().enumerate().skip(1) {
             let n = i + 1;
-            if i == 0 {
-                // Check the version before the record's shape: a newer format may differ.
-                let v: serde_json::Value = serde_json::from_slice(line).map_err(|e| corrupt(n, format!("not a JSON record: {e}")))?;
-                if v.get("format").and_then(|f| f.as_str()) != Some(JOURNAL_FORMAT) {
-                    return Err(corrupt(n, format!("expected a luxcheck journal header (\"format\": \"{JOURNAL_FORMAT}\")")));
-                }
-                let found = v.get("version").and_then(|x| x.as_u64()).unwrap_or(0) as u32;
-                if found != JOURNAL_VERSION {
-                    let tool = v.get("tool").and_then(|t| t.as_str()).unwrap_or("an unknown tool").to_string();
-                    return Err(JournalError::Version { path: path.to_path_buf(), found, tool });
-                }
-            }
-            match parse(line).map_err(|e| corrupt(n, format!("malformed record: {e}")))? {
-                Record::Header(h) if i == 0 => header = Some(h),
-                Record::Header(_) => return Err(corrupt(n, "a second header record".into())),
-                _ if i == 0 => return Err(corrupt(n, "expected the header record first".into())),
-                Record::Capture(c) => {
+            let record = verify_checksum(trim_newline(line)).and_then(|json| serde_json::from_slice::<Record>(&json).map_err(|e| format!("not a journal record: {e}")));
+            match record {
+                Ok(Record::Capture(c)) => {
                     end = None;
                     captures.push(c)
                 }
-                Record::End(e) => end = Some(e),
+                Ok(Record::End(e)) => end = Some(e),
+                Ok(Record::Fault(f)) => faults.push(f),
+                Ok(Record::Header(_)) => skipped.push(Skipped { line: n, capture: None, reason: "a second header record".into() }),
+                Err(reason) => {
+                    let capture = key_of_damaged(line);
+                    if let Some(k) = &capture {
+                        // A later record replaced the earlier ones of this capture; with the
+                        // later one unreadable, none of them is its result.
+                        captures.retain(|c| &c.key() != k);
+                    }
+                    end = None;
+                    skipped.push(Skipped { line: n, capture, reason });
+                }
             }
         }
-        let header = header.ok_or_else(|| corrupt(1, "empty journal: expected a header record".into()))?;
-        Ok(Self { header, captures, end, torn })
+        Ok(Self { header, captures, end, torn, faults, skipped })
     }
 
     /// The latest record of each capture, sorted by key.
@@ -237,6 +332,20 @@ impl Journal {
         }
         m
     }
+}
+
+fn trim_newline(line: &[u8]) -> &[u8] {
+    line.strip_suffix(b"\n").unwrap_or(line)
+}
+
+/// The capture key a damaged line still names (`capture` and `manifest` strings of a line
+/// that parses as JSON), if any.
+fn key_of_damaged(line: &[u8]) -> Option<(String, String)> {
+    let v: serde_json::Value = serde_json::from_slice(line).ok()?;
+    if v.get("record")?.as_str()? != "capture" {
+        return None;
+    }
+    Some((v.get("capture")?.as_str()?.to_string(), v.get("manifest")?.as_str()?.to_string()))
 }
 
 /// The run summary of `journal`'s latest records of `keys` (all records when `None`), sorted
@@ -256,16 +365,7 @@ pub fn summary_of(
         None => latest.values().flat_map(|r| r.rows.iter().cloned()).collect(),
     };
     rows.sort_by(|a, b| (&a.capture_id, a.frame, &a.method).cmp(&(&b.capture_id, b.frame, &b.method)));
-    crate::results::RunSummary {
-        tool: format!("luxcheck {}", env!("CARGO_PKG_VERSION")),
-        started,
-        seconds,
-        inputs,
-        parameters,
-        counts: crate::results::Counts::of(&rows),
-        rows,
-        incomplete,
-    }
+    crate::results::RunSummary { tool: format!("luxcheck {}", env!("CARGO_PKG_VERSION")), started, seconds, inputs, parameters, counts: crate::results::Counts::of(&rows), rows, incomplete }
 }
 
 /// An open journal being appended to.
@@ -299,7 +399,8 @@ impl Writer {
     /// Appends one record as one line, then flushes and `fsync`s it (`File::sync_data`).
     pub fn append(&mut self, record: &Record) -> Result<(), JournalError> {
         let io = |source| JournalError::Io { path: self.path.clone(), source };
-        let mut line = serde_json::to_vec(record).map_err(|e| io(std::io::Error::other(e)))?;
+        let json = serde_json::to_vec(record).map_err(|e| io(std::io::Error::other(e)))?;
+        let mut line = with_checksum(&json);
         line.push(b'\n');
         self.file.write_all(&line).map_err(io)?;
         self.file.flush().map_err(io)?;

@@ -17,7 +17,7 @@ pub mod regression;
 pub mod verdicts;
 mod staging;
 
-pub use frame_plots::PlotSink;
+pub use frame_plots::{PlotFailure, PlotSink};
 pub use junit::JUNIT_FILE;
 pub use markdown::MARKDOWN_FILE;
 
@@ -74,6 +74,7 @@ pub fn write_run_outputs_with(dir: &std::path::Path, summary: &RunSummary, optio
     let staged_plots = stage.path("plots");
     csv_out::write_results_csv(&stage.path(RESULTS_FILE), &summary.rows)?;
     summary.write(&stage.path(SUMMARY_FILE))?;
+    crate::util::add_rows_checksum(&stage.path(SUMMARY_FILE)).map_err(|e| ReportError::io(&stage.path(SUMMARY_FILE), e))?;
     plots::write_font(&staged_plots)?;
     let points: Vec<plots::RatioPoint> = summary
         .rows

@@ -15,7 +15,16 @@ pub(crate) struct Staging {
 impl Staging {
     /// A new, empty stage inside `run_dir` (same file system, so renames are atomic), with a
     /// `plots/` folder.
+    /// A stage left by a process killed while writing (`kill -9`, no destructors) is removed
+    /// first: callers hold the run folder's lock, so no other writer is using it.
     pub(crate) fn new(run_dir: &Path) -> Result<Self, ReportError> {
+        if let Ok(entries) = std::fs::read_dir(run_dir) {
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(".luxcheck-staging-") && e.path().is_dir() {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
         let dir = tempfile::Builder::new().prefix(".luxcheck-staging-").tempdir_in(run_dir).map_err(|e| ReportError::io(run_dir, e))?;
         let plots = dir.path().join("plots");
         std::fs::create_dir(&plots).map_err(|e| ReportError::io(&plots, e))?;

@@ -9,12 +9,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::fault::{self, EnvFault};
 use super::finish::Finisher;
 use super::plan::CaptureKey;
 use super::signals::{self, Stop};
 use crate::harness::{check_capture, FrameSink};
-use crate::journal::{CaptureRecord, Fingerprint, Record, Writer as JournalWriter};
+use crate::journal::{CaptureRecord, FaultRecord, Fingerprint, Record, Writer as JournalWriter};
 use crate::manifest::Capture;
+use crate::report::PlotSink;
 use crate::results::parameters::RunParameters;
 use crate::results::{Incomplete, RunSummary};
 
@@ -27,6 +29,8 @@ pub struct Execution<'a> {
     pub parameters: &'a RunParameters,
     /// Where each frame's images go (plots), or nowhere.
     pub sink: &'a (dyn FrameSink + Sync),
+    /// The plot sink, whose recorded failures are read after each capture.
+    pub plots: Option<&'a PlotSink>,
     /// Progress bars on stderr, if shown.
     pub progress: Option<indicatif::MultiProgress>,
     /// Keys of the captures already in the report (error rows, reused records).
@@ -83,23 +87,51 @@ pub fn execute(todo: &[&(Capture, Fingerprint)], writer: JournalWriter, ex: Exec
         None => indicatif::ProgressBar::hidden(),
     };
     let journal_errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    // The first environment fault (disk full, read-only, …): no capture starts after it.
+    let env_fault: Mutex<Option<EnvFault>> = Mutex::new(None);
+    let faulted = || env_fault.lock().unwrap_or_else(|e| e.into_inner()).is_some();
+    let set_fault = |f: EnvFault| {
+        env_fault.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(f);
+    };
     let checked: Vec<bool> = todo
         .par_iter()
         .map(|(c, fp)| {
-            if stop.requested() {
+            if stop.requested() || faulted() {
                 return false;
             }
             started_count.fetch_add(1, Ordering::SeqCst);
             let rows = check_capture(c, ex.parameters, ex.sink, ex.progress.as_ref());
-            let record = readable_record(CaptureRecord { capture: c.spec.id.clone(), manifest: c.manifest.display().to_string(), fingerprint: Some(fp.clone()), rows });
+            let (id, manifest) = (c.spec.id.clone(), c.manifest.display().to_string());
+            let failures = ex.plots.map(|p| p.take_failures(&id)).unwrap_or_default();
+            let plot_fault = failures.iter().find_map(|f| f.environment.clone());
+            for f in failures.iter().filter(|f| f.environment.is_none()) {
+                if !ex.quiet {
+                    eprintln!("luxcheck: warning: {id} frame {}: plot not written: {}", f.frame, f.message);
+                }
+            }
+            // A capture whose plots hit an environment fault keeps its numbers, but its record
+            // has no fingerprint, so `--resume` checks it again and writes the missing plots.
+            let fingerprint = if plot_fault.is_some() { None } else { Some(fp.clone()) };
+            let record = readable_record(CaptureRecord { capture: id.clone(), manifest: manifest.clone(), fingerprint, rows });
             let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
-            match w.append(&record) {
-                Ok(()) => done.lock().unwrap_or_else(|e| e.into_inner()).push((c.spec.id.clone(), c.manifest.display().to_string())),
-                Err(e) => journal_errors.lock().unwrap_or_else(|e| e.into_inner()).push(e.to_string()),
+            let mut appended = Ok(());
+            if let Some(f) = &plot_fault {
+                appended = w.append(&Record::Fault(FaultRecord { capture: id.clone(), manifest: manifest.clone(), errno: f.errno.into(), message: f.to_string() }));
+                set_fault(f.clone());
+            }
+            match appended.and_then(|()| w.append(&record)) {
+                Ok(()) => done.lock().unwrap_or_else(|e| e.into_inner()).push((id.clone(), manifest)),
+                Err(e) => {
+                    let e = anyhow::Error::new(e);
+                    match fault::find(&e, "appending to the journal") {
+                        Some(f) => set_fault(f),
+                        None => journal_errors.lock().unwrap_or_else(|e| e.into_inner()).push(format!("{e:#}")),
+                    }
+                }
             }
             drop(w);
             progress.inc(1);
-            progress.set_message(c.spec.id.clone());
+            progress.set_message(id);
             true
         })
         .collect();
@@ -108,12 +140,28 @@ pub fn execute(todo: &[&(Capture, Fingerprint)], writer: JournalWriter, ex: Exec
         anyhow::bail!("cannot append to the journal: {e}");
     }
     let not_started = checked.iter().filter(|ok| !**ok).count();
+    let began = todo.len() - not_started;
 
     let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
     stop.finishing.store(true, Ordering::SeqCst);
-    let all: Vec<_> = ex.base_keys.iter().cloned().chain(done.lock().unwrap_or_else(|e| e.into_inner()).iter().cloned()).collect();
-    let incomplete = (not_started > 0).then(|| Incomplete { reason: format!("interrupted by {}", stop.signal_name()), captures_total: total, captures_done: all.len(), captures_not_started: not_started, captures_abandoned: 0 });
-    ex.finisher.finish(&mut w, &all, ex.start.elapsed().as_secs_f64(), incomplete)
+    let done = done.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    let all: Vec<_> = ex.base_keys.iter().cloned().chain(done.iter().cloned()).collect();
+    let env_fault = env_fault.into_inner().unwrap_or_else(|e| e.into_inner());
+    let reason = match &env_fault {
+        Some(f) => Some(format!("stopped by an environment fault: {f}")),
+        None => (not_started > 0).then(|| format!("interrupted by {}", stop.signal_name())),
+    };
+    let incomplete = reason.map(|reason| Incomplete { reason, captures_total: total, captures_done: all.len(), captures_not_started: not_started, captures_abandoned: began.saturating_sub(done.len()) });
+    let finished = ex.finisher.finish(&mut w, &all, ex.start.elapsed().as_secs_f64(), incomplete);
+    match (env_fault, finished) {
+        (None, Ok(summary)) => Ok(summary),
+        (None, Err(e)) => match fault::find(&e, "writing the run's report") {
+            Some(f) => Err(anyhow::Error::new(f).context("every checked capture is in the journal, but its end record or report could not be written")),
+            None => Err(e),
+        },
+        (Some(f), Ok(s)) => Err(anyhow::Error::new(f).context(format!("the run stopped early: {} of {} captures are in the journal and in the partial report (marked incomplete)", s.counts.captures, total))),
+        (Some(f), Err(e)) => Err(anyhow::Error::new(f).context(format!("the run stopped early, and its partial report could not be written either ({e:#})"))),
+    }
 }
 
 /// The journal record of a checked capture, made sure to read back: a record whose JSON does

@@ -63,7 +63,19 @@ impl Finisher {
     pub fn finish(&self, w: &mut JournalWriter, keys: &[CaptureKey], seconds: f64, incomplete: Option<Incomplete>) -> anyhow::Result<RunSummary> {
         let mut parameters = self.parameters.clone();
         parameters.insert(INPUT_SET_KEY.into(), serde_json::json!(self.input_set));
-        w.append(&Record::End(End { seconds, incomplete: incomplete.clone(), keys: keys.to_vec(), input_set: Some(self.input_set.clone()) }))?;
+        // The end record failing for an environment fault (disk full) still leaves a journal
+        // that reads back (without an end: "did not end in an orderly way"); try the report.
+        let ended = w.append(&Record::End(End { seconds, incomplete: incomplete.clone(), keys: keys.to_vec(), input_set: Some(self.input_set.clone()) }));
+        if let Err(e) = ended {
+            let e = anyhow::Error::new(e);
+            if super::fault::find(&e, "").is_none() {
+                return Err(e);
+            }
+            let journal = Journal::read(&self.out_dir.join(JOURNAL_FILE))?;
+            let summary = journal::summary_of(&journal, Some(keys), self.started.clone(), self.inputs.clone(), parameters, seconds, incomplete);
+            let _ = report::write_run_outputs_with(&self.out_dir, &summary, &ReportOptions { junit: self.junit.clone() });
+            return Err(e.context("cannot append the end record to the journal"));
+        }
         let journal = Journal::read(&self.out_dir.join(JOURNAL_FILE))?;
         let summary = journal::summary_of(&journal, Some(keys), self.started.clone(), self.inputs.clone(), parameters, seconds, incomplete);
         report::write_run_outputs_with(&self.out_dir, &summary, &ReportOptions { junit: self.junit.clone() })?;
@@ -91,7 +103,46 @@ pub fn summary_from_journal(dir: &Path) -> anyhow::Result<RunSummary> {
             (None, j.captures.iter().flat_map(|c| c.rows.first()).map(|r| r.seconds).sum(), Some(inc))
         }
     };
+    let incomplete = with_damage(&j, &path, incomplete);
     Ok(journal::summary_of(&j, keys, j.header.started.clone(), j.header.inputs.clone(), parameters, seconds, incomplete))
+}
+
+/// `incomplete`, extended when the journal's damage costs the report a capture: a capture of
+/// the last run's end record with no readable record, or a skipped line after that end record
+/// (or with no end record at all). Skipped lines whose captures were checked again later do
+/// not count.
+fn with_damage(j: &Journal, path: &Path, incomplete: Option<Incomplete>) -> Option<Incomplete> {
+    let latest = j.latest();
+    let missing: Vec<&(String, String)> = j.end.as_ref().map(|e| e.keys.iter().filter(|k| !latest.contains_key(*k)).collect()).unwrap_or_default();
+    let unresolved: Vec<&journal::Skipped> = j
+        .skipped
+        .iter()
+        .filter(|s| match (&s.capture, &j.end) {
+            (Some(k), Some(e)) => !latest.contains_key(k) && e.keys.contains(k),
+            (Some(k), None) => !latest.contains_key(k),
+            (None, Some(_)) => !missing.is_empty(),
+            (None, None) => true,
+        })
+        .collect();
+    if missing.is_empty() && unresolved.is_empty() {
+        return incomplete;
+    }
+    let lines: Vec<String> = unresolved.iter().map(|s| s.to_string()).collect();
+    let ids: Vec<&str> = missing.iter().map(|(id, _)| id.as_str()).collect();
+    let mut why = format!("{}: {} damaged record(s) skipped", path.display(), unresolved.len());
+    if !lines.is_empty() {
+        why.push_str(&format!(" ({})", lines.join("; ")));
+    }
+    if !ids.is_empty() {
+        why.push_str(&format!("; no readable record of {}", ids.join(", ")));
+    }
+    why.push_str(&format!("; `luxcheck run --resume -o {}` checks them again", path.parent().unwrap_or(path).display()));
+    let mut inc = incomplete.unwrap_or_else(|| {
+        let total = j.end.as_ref().map_or(latest.len(), |e| e.keys.len());
+        Incomplete { reason: String::new(), captures_total: total, captures_done: total - missing.len(), ..Default::default() }
+    });
+    inc.reason = if inc.reason.is_empty() { why } else { format!("{}; {why}", inc.reason) };
+    Some(inc)
 }
 
 /// Reads `dir/summary.json` and checks it was written by luxcheck no newer than this one
@@ -99,12 +150,15 @@ pub fn summary_from_journal(dir: &Path) -> anyhow::Result<RunSummary> {
 pub fn summary_from_file(dir: &Path) -> anyhow::Result<RunSummary> {
     let path = dir.join(SUMMARY_FILE);
     let s = RunSummary::read(&path)?;
+    crate::util::check_rows_checksum(&path).map_err(anyhow::Error::msg)?;
     let version = s.tool.strip_prefix("luxcheck ").ok_or_else(|| anyhow::anyhow!("{}: `tool` is `{}`: expected `luxcheck <version>`", path.display(), s.tool))?;
     let parse = |v: &str| -> Option<Vec<u64>> { v.split('.').map(|p| p.parse().ok()).collect() };
     let (theirs, ours) = (parse(version), parse(env!("CARGO_PKG_VERSION")));
     match (theirs, ours) {
         (Some(t), Some(o)) if t <= o => Ok(s),
-        (Some(_), _) => anyhow::bail!("{}: written by luxcheck {version}, newer than this luxcheck {}: expected a summary.json from luxcheck ≤ {}; use that version's `luxcheck report`", path.display(), env!("CARGO_PKG_VERSION"), env!("CARGO_PKG_VERSION")),
+        (Some(_), _) => {
+            anyhow::bail!("{}: written by luxcheck {version}, newer than this luxcheck {}: expected a summary.json from luxcheck ≤ {}; use that version's `luxcheck report`", path.display(), env!("CARGO_PKG_VERSION"), env!("CARGO_PKG_VERSION"))
+        }
         (None, _) => anyhow::bail!("{}: `tool` version `{version}`: expected a version number like 0.1.0", path.display()),
     }
 }

@@ -39,7 +39,10 @@ impl Lock {
             match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
                 Ok(mut f) => {
                     use std::io::Write;
-                    f.write_all(me.as_bytes()).and_then(|_| f.sync_all()).map_err(|e| anyhow::anyhow!("{}: cannot write lock file: {e}", path.display()))?;
+                    if let Err(e) = f.write_all(me.as_bytes()).and_then(|_| f.sync_all()) {
+                        let _ = std::fs::remove_file(&path);
+                        return Err(output_error(&path, e, "cannot write lock file"));
+                    }
                     return Ok(Self { path });
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
@@ -60,7 +63,7 @@ impl Lock {
                         if host.is_empty() { "an unknown host" } else { &host }
                     );
                 }
-                Err(e) => anyhow::bail!("{}: cannot create lock file: {e}", path.display()),
+                Err(e) => return Err(output_error(&path, e, "cannot create lock file")),
             }
         }
         anyhow::bail!("{}: lock file keeps reappearing: another run is starting in this folder", path.display())
@@ -93,5 +96,14 @@ mod tests {
         // A pid that cannot exist (above Linux's pid_max limit of 2^22).
         std::fs::write(dir.path().join(LOCK_FILE), format!("{} {}\n", (1 << 22) + 7, hostname())).unwrap();
         let _again = Lock::acquire(dir.path(), true).unwrap();
+    }
+}
+
+/// An error writing the lock file: an [`EnvFault`](super::fault::EnvFault) when the machine is
+/// the cause (read-only folder, full disk), else the error with `what`.
+fn output_error(path: &Path, e: std::io::Error, what: &str) -> anyhow::Error {
+    match super::fault::EnvFault::of(path, &e, "taking the output folder's lock") {
+        Some(f) => f.into(),
+        None => anyhow::anyhow!("{}: {what}: {e}", path.display()),
     }
 }

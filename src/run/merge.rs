@@ -31,6 +31,7 @@ pub fn merge_summaries(runs: &[PathBuf]) -> anyhow::Result<RunSummary> {
     for dir in runs {
         let file = if dir.is_dir() { dir.join(SUMMARY_FILE) } else { dir.clone() };
         let s = RunSummary::read(&file).map_err(|e| anyhow::anyhow!("{e}: expected the summary.json of a finished `luxcheck run` (did this shard fail or not run?)"))?;
+        crate::util::check_rows_checksum(&file).map_err(anyhow::Error::msg)?;
         if let Some(inc) = &s.incomplete {
             anyhow::bail!("{}: this run is incomplete ({}; {} of {} captures): complete it with `luxcheck run --resume` before merging", file.display(), inc.reason, inc.captures_done, inc.captures_total);
         }

@@ -13,6 +13,7 @@
 //! the [`RunOutcome`].
 
 pub mod execute;
+pub mod fault;
 pub mod finish;
 pub mod lock;
 pub mod merge;
@@ -23,8 +24,6 @@ pub mod signals;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
-
-use anyhow::Context;
 
 use crate::journal::{CaptureRecord, Header, Journal, Record, Writer as JournalWriter, JOURNAL_FILE, JOURNAL_FORMAT, JOURNAL_VERSION};
 pub use crate::results::parameters::RunParameters;
@@ -72,7 +71,12 @@ pub fn run(request: &RunRequest) -> anyhow::Result<RunOutcome> {
     let start = Instant::now();
     let started = chrono::Utc::now();
     let out_dir = request.output.clone();
-    std::fs::create_dir_all(&out_dir).with_context(|| format!("cannot create output folder {}", out_dir.display()))?;
+    if let Err(e) = std::fs::create_dir_all(&out_dir) {
+        return Err(match fault::EnvFault::of(&out_dir, &e, "creating the output folder") {
+            Some(f) => f.into(),
+            None => anyhow::Error::new(e).context(format!("cannot create output folder {}", out_dir.display())),
+        });
+    }
     let lock = lock::Lock::acquire(&out_dir, request.quiet)?;
     let journal_path = out_dir.join(JOURNAL_FILE);
     if journal_path.exists() && !request.resume {
@@ -108,9 +112,9 @@ pub fn run(request: &RunRequest) -> anyhow::Result<RunOutcome> {
     }
 
     let progress = (!request.quiet && std::io::stderr().is_terminal()).then(indicatif::MultiProgress::new);
-    let sink = crate::report::PlotSink { out_dir: out_dir.clone(), enabled: request.parameters.plots };
+    let sink = crate::report::PlotSink::new(out_dir.clone(), request.parameters.plots);
     let finisher = std::sync::Arc::new(finish::Finisher { out_dir: out_dir.clone(), started: started.to_rfc3339(), inputs: header.inputs.clone(), parameters, input_set: plan.input_set.clone(), junit: request.junit.clone() });
-    let execution = execute::Execution { parameters: &request.parameters, sink: &sink, progress, base_keys: keys, finisher, quiet: request.quiet, start };
+    let execution = execute::Execution { parameters: &request.parameters, sink: &sink, plots: Some(&sink), progress, base_keys: keys, finisher, quiet: request.quiet, start };
     let summary = execute::execute(&resume.todo, writer, execution)?;
     drop(lock);
     Ok(RunOutcome { summary, reused: resume.reused.into_iter().map(|(id, _)| id).collect(), out_dir, seconds: start.elapsed().as_secs_f64() })
@@ -128,6 +132,9 @@ fn open_journal(path: &std::path::Path, header: &Header, quiet: bool) -> anyhow:
     }
     if j.torn > 0 && !quiet {
         eprintln!("luxcheck: {}: dropped a torn last record ({} bytes) left by an interrupted write", path.display(), j.torn);
+    }
+    for s in j.skipped.iter().filter(|_| !quiet) {
+        eprintln!("luxcheck: warning: {}: skipped {s}; its capture is checked again", path.display());
     }
     Ok((JournalWriter::reopen(path, &j)?, Some(j)))
 }

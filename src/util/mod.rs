@@ -1,6 +1,7 @@
 //! Small helpers shared by every stage: atomic file output, and JSON floats that survive
 //! NaN and infinity ([`float_json`]).
 
+pub mod fault;
 pub mod float_json;
 
 use std::io::{self, Write};
@@ -39,6 +40,42 @@ where
     Ok(())
 }
 
+/// CRC-32C (Castagnoli, reflected, init and xorout 0xFFFFFFFF), the iSCSI checksum of RFC 3720
+/// §B.4, via the `crc` crate's `CRC_32_ISCSI`.
+pub fn crc32c(bytes: &[u8]) -> u32 {
+    const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
+    CRC.checksum(bytes)
+}
+
+/// The member of `summary.json` holding the CRC32C of its `rows` (as compact JSON).
+pub const ROWS_CHECKSUM_KEY: &str = "rows_crc32c";
+
+fn rows_crc(value: &serde_json::Value) -> String {
+    format!("{:08x}", crc32c(&serde_json::to_vec(value.get("rows").unwrap_or(&serde_json::Value::Null)).unwrap_or_default()))
+}
+
+/// Adds [`ROWS_CHECKSUM_KEY`] to the `summary.json` at `path` (rewritten atomically): the
+/// CRC32C of its rows as compact JSON, re-serialised from the parsed file so it is checked
+/// against exactly what is on disk.
+pub fn add_rows_checksum(path: &Path) -> io::Result<()> {
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path)?).map_err(io::Error::other)?;
+    let crc = rows_crc(&v);
+    if let Some(o) = v.as_object_mut() {
+        o.insert(ROWS_CHECKSUM_KEY.into(), serde_json::Value::String(crc));
+    }
+    atomic_write_bytes(path, serde_json::to_string_pretty(&v).map_err(io::Error::other)?.as_bytes())
+}
+
+/// Checks the rows checksum of the `summary.json` at `path`: an error naming the file when it
+/// does not match; a summary without one (written before checksums) passes.
+pub fn check_rows_checksum(path: &Path) -> Result<(), String> {
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?).map_err(|e| format!("{}: not JSON: {e}", path.display()))?;
+    match v.get(ROWS_CHECKSUM_KEY).and_then(|c| c.as_str()) {
+        Some(recorded) if recorded != rows_crc(&v) => Err(format!("{}: `{ROWS_CHECKSUM_KEY}` is {recorded} but its rows have {}: the rows were changed after luxcheck wrote them; re-run or rebuild it (`luxcheck report --from journal`)", path.display(), rows_crc(&v))),
+        _ => Ok(()),
+    }
+}
+
 /// Writes `bytes` to `path` atomically (see [`atomic_write`]).
 pub fn atomic_write_bytes(path: &Path, bytes: &[u8]) -> io::Result<()> {
     atomic_write(path, |w| w.write_all(bytes))
@@ -61,6 +98,19 @@ mod tests {
         assert_eq!(std::fs::read(&path).unwrap(), b"first");
         // No temporary files are left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn summary_rows_checksum_passes_as_written_and_fails_when_a_row_value_changes() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("summary.json");
+        std::fs::write(&path, r#"{"tool":"luxcheck 0.1.0","rows":[{"capture_id":"a","clipped_ratio":1.25}]}"#).unwrap();
+        add_rows_checksum(&path).unwrap();
+        check_rows_checksum(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap().replace("1.25", "1.26");
+        std::fs::write(&path, text).unwrap();
+        let err = check_rows_checksum(&path).unwrap_err();
+        assert!(err.contains("summary.json") && err.contains(ROWS_CHECKSUM_KEY), "{err}");
     }
 
     #[cfg(unix)]

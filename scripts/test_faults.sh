@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# Fault injection for `luxcheck run` (issue 22): disk full, read-only folders, a read-only
+# remount in mid-run, kill -9 during the report write and corrupted journal records. After each
+# fault the run must exit with its documented code and message (never a panic, an abort or a
+# silent exit), and after the fault is removed `luxcheck run --resume` must equal an
+# uninterrupted run under `luxcheck compare --tolerance 0 --abs-tolerance 0`.
+#
+# Needs root for tmpfs mounts (CI runs as root). Outside root it says so and skips the mount
+# cases; under CI=true not being able to run them is a failure. The journal cases run always.
+#
+#   bash scripts/test_faults.sh            # uses target/release/luxcheck (or $LUXCHECK_BIN)
+set -u
+cd "$(dirname "$0")/.."
+BIN="${LUXCHECK_BIN:-$(pwd)/target/release/luxcheck}"
+[ -x "$BIN" ] || { echo "FAILED: $BIN not built (cargo test --release builds it)"; exit 1; }
+FLAGS=(--no-explain --bootstrap 50 --quiet)
+WORK="$(mktemp -d /tmp/luxcheck-faults.XXXXXX)"
+MNT="$WORK/mnt"
+status=0
+TABLE="$WORK/table.md"
+echo "| fault | exit | message seen | after --resume |" > "$TABLE"
+echo "|---|---|---|---|" >> "$TABLE"
+cleanup() { mountpoint -q "$MNT" 2>/dev/null && umount "$MNT"; rm -rf "$WORK"; }
+trap cleanup EXIT
+
+fail() { echo "FAILED: $*"; status=1; }
+
+# An uninterrupted run: the reference every resumed run is compared against.
+"$BIN" run "${FLAGS[@]}" -o "$WORK/ref" > /dev/null 2>&1
+REF_EXIT=$?
+[ -f "$WORK/ref/summary.json" ] || { echo "FAILED: the reference run wrote no summary.json (exit $REF_EXIT)"; exit 1; }
+echo "reference run: exit $REF_EXIT"
+
+# check NAME EXPECTED_EXIT PATTERN OUT_DIR STDERR_FILE EXIT: the fault's exit code and message.
+check() {
+  local name=$1 want=$2 pattern=$3 err=$5 got=$6
+  if grep -q -E "panicked|stack backtrace|internal error" "$err"; then fail "$name: a panic: $(head -c 300 "$err")"; fi
+  [ "$got" = "$want" ] || fail "$name: exit $got, expected $want: $(head -c 400 "$err")"
+  grep -q -E "$pattern" "$err" || fail "$name: message does not match /$pattern/: $(head -c 400 "$err")"
+}
+
+# resume NAME OUT_DIR MESSAGE EXIT: resume, compare with the reference, add a table row.
+resume() {
+  local name=$1 out=$2 msg=$3 code=$4 result
+  "$BIN" run "${FLAGS[@]}" --resume -o "$out" > "$WORK/resume.out" 2> "$WORK/resume.err"
+  local rexit=$?
+  if [ "$rexit" != "$REF_EXIT" ]; then fail "$name: --resume exit $rexit, expected $REF_EXIT: $(head -c 400 "$WORK/resume.err")"; fi
+  if "$BIN" compare "$WORK/ref" "$out" --tolerance 0 --abs-tolerance 0 > "$WORK/compare.out" 2>&1; then
+    result="equal (compare --tolerance 0: exit 0)"
+  else
+    result="DIFFERS: $(head -c 200 "$WORK/compare.out" | tr '\n' ' ')"
+    fail "$name: --resume differs from the uninterrupted run: $(head -c 600 "$WORK/compare.out")"
+  fi
+  echo "| $name | $code | $(echo "$msg" | head -c 160 | tr '\n|' ' /') | $result |" >> "$TABLE"
+  echo "== $name: exit $code; resume: $result"
+}
+
+# ---- journal records corrupted at the start, middle and end (no root needed) ----
+lines=$(wc -l < "$WORK/ref/journal.jsonl")
+for where in start middle end; do
+  out="$WORK/corrupt-$where"
+  cp -r "$WORK/ref" "$out"
+  rm -f "$out/.luxcheck.lock"
+  case $where in
+    start) n=2 ;;                       # the first capture record
+    middle) n=$(( (lines + 1) / 2 )) ;;
+    end) n=$(( lines - 1 )) ;;          # the last capture record (before the end record)
+  esac
+  # Change one digit of a value, leaving the checksum as it was.
+  sed -i "${n}s/\"clipped_ratio\":\([0-9]\)/\"clipped_ratio\":9\1/" "$out/journal.jsonl"
+  "$BIN" report --from journal "$out" > "$WORK/report.out" 2> "$WORK/report.err"
+  code=$?
+  # A damaged record makes the rebuilt report incomplete (exit 130) and names the line.
+  grep -q "line $n" "$WORK/report.out" "$WORK/report.err" "$out/summary.json" || fail "journal-$where: the report does not name line $n"
+  msg="report --from journal: exit $code, $(grep -o "line $n[^;]*" "$out/summary.json" | head -1)"
+  resume "journal record changed ($where, line $n)" "$out" "$msg" "$code"
+done
+
+if [ "$(id -u)" != 0 ]; then
+  if [ "${CI:-}" = "true" ]; then echo "FAILED: CI=true but not root: the tmpfs fault cases cannot run"; exit 1; fi
+  echo "== not root: skipping the tmpfs cases (disk full, read-only, remount); run as root to include them"
+  cat "$TABLE"; exit $status
+fi
+mkdir -p "$MNT"
+
+# ---- disk full at the first plot: a 3 MB tmpfs (one capture's plots are ~2.5 MB) ----
+mount -t tmpfs -o size=3m tmpfs "$MNT"
+"$BIN" run "${FLAGS[@]}" -o "$MNT/out" > /dev/null 2> "$WORK/err"; code=$?
+check "disk full (3 MB)" 5 "ENOSPC.*--resume" "$MNT/out" "$WORK/err" $code
+mount -o remount,size=512m "$MNT"
+resume "disk full at the plots (3 MB tmpfs)" "$MNT/out" "$(grep error: "$WORK/err" | head -1)" $code
+umount "$MNT"
+
+# ---- disk full later: journal append / report staging (sizes bracket what a run writes) ----
+total_kb=$(du -sk "$WORK/ref" | cut -f1)
+for frac in 60 95; do
+  kb=$(( total_kb * frac / 100 ))
+  mount -t tmpfs -o size=${kb}k tmpfs "$MNT"
+  "$BIN" run "${FLAGS[@]}" -o "$MNT/out" > /dev/null 2> "$WORK/err"; code=$?
+  check "disk full (${kb} kB)" 5 "ENOSPC.*--resume" "$MNT/out" "$WORK/err" $code
+  mount -o remount,size=512m "$MNT"
+  resume "disk full at ${frac} % of a run's ${total_kb} kB" "$MNT/out" "$(grep error: "$WORK/err" | head -1)" $code
+  umount "$MNT"
+done
+
+# ---- a read-only output folder ----
+mount -t tmpfs -o size=512m tmpfs "$MNT"; mkdir -p "$MNT/out"; mount -o remount,ro "$MNT"
+"$BIN" run "${FLAGS[@]}" -o "$MNT/out" > /dev/null 2> "$WORK/err"; code=$?
+check "read-only folder" 5 "EROFS.*writable" "$MNT/out" "$WORK/err" $code
+mount -o remount,rw "$MNT"
+resume "read-only output folder" "$MNT/out" "$(grep error: "$WORK/err" | head -1)" $code
+umount "$MNT"
+
+# ---- a read-only remount in mid-run (after the second journal record) ----
+mount -t tmpfs -o size=512m tmpfs "$MNT"
+"$BIN" run "${FLAGS[@]}" -o "$MNT/out" > /dev/null 2> "$WORK/err" & pid=$!
+for _ in $(seq 600); do [ "$(wc -l < "$MNT/out/journal.jsonl" 2>/dev/null || echo 0)" -ge 3 ] && break; sleep 0.1; done
+mount -o remount,ro "$MNT"
+wait $pid; code=$?
+check "read-only remount" 5 "EROFS" "$MNT/out" "$WORK/err" $code
+mount -o remount,rw "$MNT"
+resume "read-only remount in mid-run" "$MNT/out" "$(grep error: "$WORK/err" | head -1)" $code
+umount "$MNT"
+
+# ---- kill -9 during the report write (when the staging folder appears) ----
+out="$WORK/kill9"
+"$BIN" run "${FLAGS[@]}" -o "$out" > /dev/null 2> "$WORK/err" & pid=$!
+seen=no
+for _ in $(seq 20000); do
+  if compgen -G "$out/.luxcheck-staging-*" > /dev/null; then kill -9 $pid; seen=yes; break; fi
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.005
+done
+wait $pid; code=$?
+[ "$seen" = yes ] || echo "note: the report write finished before kill -9 could hit it"
+[ "$seen" = yes ] && [ "$code" != 137 ] && fail "kill -9: exit $code, expected 137"
+resume "kill -9 during the report write (staging folder seen: $seen)" "$out" "killed (exit $code)" $code
+ls -d "$out"/.luxcheck-staging-* 2>/dev/null && fail "kill -9: a stale staging folder was left after --resume"
+
+cat "$TABLE"
+exit $status
