@@ -69,6 +69,11 @@ if ! bash scripts/test_slurm.sh; then
   echo "FAILED: scripts/test_slurm.sh"
   status=1
 fi
+echo "== scripts/test_faults.sh"
+if ! bash scripts/test_faults.sh; then
+  echo "FAILED: scripts/test_faults.sh"
+  status=1
+fi
 skipped=$(wc -l < "$SKIP_LOG" | tr -d ' ')
 if [ "$skipped" -gt 0 ]; then
   echo "== skipped tests (reference data missing):"
