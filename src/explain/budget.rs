@@ -223,7 +223,9 @@ impl ClippedRatio {
 pub struct Contribution {
     pub input: String,
     pub description: String,
+    #[serde(with = "crate::util::float_json::number")]
     pub low: f64,
+    #[serde(with = "crate::util::float_json::number")]
     pub high: f64,
 }
 
@@ -231,17 +233,20 @@ pub struct Contribution {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
     /// 2.5 % quantile of the ratio explained by the inputs.
+    #[serde(with = "crate::util::float_json::number")]
     pub low: f64,
     /// Median.
+    #[serde(with = "crate::util::float_json::number")]
     pub median: f64,
     /// 97.5 % quantile.
+    #[serde(with = "crate::util::float_json::number")]
     pub high: f64,
     /// 2.5 % and 97.5 % quantiles of the factor F itself, i.e. of pred/raw over unsaturated
     /// pixels, which clipping does not pull towards 1: the interval the unclipped scale
     /// (`scale_unclipped`) is judged against. Equal to `low`/`high` when nothing clips.
-    #[serde(default)]
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub unclipped_low: Option<f64>,
-    #[serde(default)]
+    #[serde(default, with = "crate::util::float_json::optional")]
     pub unclipped_high: Option<f64>,
     /// Monte Carlo samples.
     pub samples: usize,
@@ -251,20 +256,9 @@ pub struct Budget {
     pub contributions: Vec<Contribution>,
 }
 
-/// Quantile (type 7, linear interpolation) of sorted values.
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let h = (sorted.len() - 1) as f64 * p;
-    let (i, f) = (h.floor() as usize, h - h.floor());
-    let j = (i + 1).min(sorted.len() - 1);
-    sorted[i] + f * (sorted[j] - sorted[i])
-}
-
 fn interval(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(|a, b| a.total_cmp(b));
-    (quantile(&v, 0.025), quantile(&v, 0.5), quantile(&v, 0.975))
+    (crate::numeric::type7_quantile(&v, 0.025), crate::numeric::type7_quantile(&v, 0.5), crate::numeric::type7_quantile(&v, 0.975))
 }
 
 /// Runs the Monte Carlo: `samples` draws of every input (seeded ChaCha8), the ratio of each

@@ -13,11 +13,10 @@ use super::setup::{setup_frame, FrameSetup};
 use super::sink::{FrameImages, FrameSink};
 use super::timing::Stages;
 use super::{load_frame, LoadedFrame, RenderInfo};
-use super::thresholds as th;
-use crate::compare::flags;
+use crate::compare::flags::{self, thresholds as th};
 use crate::compare::{self, Flag, Metrics, Tier, UnclippedEvidence};
 use crate::explain::{Explanation, Selection};
-use crate::geometry::{adaptive_supersampling, render_view_supersampled};
+use crate::geometry::{adaptive_supersampling, render_view_distorted};
 use crate::image::Image;
 use crate::manifest::{Capture, FrameSpec};
 use crate::photometry::IlluminanceMethod;
@@ -47,10 +46,8 @@ pub(super) struct FrameInputs {
     pub geometry: Option<(Array2<f64>, Array2<f64>)>,
 }
 
-/// Stage 2: the predicted frame of one calibration.
+/// Stage 2: the predicted frame of one calibration scale.
 pub(super) struct Prediction {
-    /// Calibration scale (lux / E_v).
-    pub scale: f64,
     /// Luminance, saturation units, clipped per channel at 1.0.
     pub luminance: Array2<f64>,
     pub saturated: Array2<bool>,
@@ -111,7 +108,7 @@ pub(super) fn check_frame(capture: &Capture, pano: &Panorama, index: usize, fram
         let explained = inputs.geometry.as_ref().and_then(|g| {
             let seed = mix_seed(params.compare.seed, &capture.spec.id, index, mi);
             let warm = previous.as_ref().map(|(sel, prev_scale)| (sel, (prev_scale / scale).ln()));
-            let (explained, selection) = stages.time("explain", || explain_frame(&inputs, &pred, &comparison, g, warm, capture, frame, pano, params, seed));
+            let (explained, selection) = stages.time("explain", || explain_frame(&inputs, &pred, &comparison, g, warm, capture, pano, params, seed));
             previous = selection.map(|s| (s, scale)).or(previous.take());
             Some(explained)
         });
@@ -144,7 +141,14 @@ fn frame_inputs(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameS
     // One render per frame: the methods differ only by the calibration scale.
     let samples = adaptive_supersampling(&setup.camera, pano.image.pixels.dim().0, RENDER_SUPERSAMPLING);
     let (view, valid) = stages.time(&format!("render_view_{index}"), || {
-        let (view, valid) = render_view_supersampled(&pano.image, &setup.camera, samples);
+        let profile = setup.profile.as_ref();
+        let (mut view, valid) = render_view_distorted(&pano.image, &setup.camera, profile.and_then(|p| p.distortion.as_ref()), samples);
+        // A profiled lens darkens the frame off axis before the sensor clips it.
+        if let Some(factor) = profile.and_then(|p| p.vignetting.as_ref()) {
+            for ((y, x, _), v) in view.pixels.indexed_iter_mut() {
+                *v = (f64::from(*v) * factor[(y, x)]) as f32;
+            }
+        }
         (view, erode(&valid))
     });
     let gain = setup.exposure.luminance_gain() * 2f64.powf(-frame.nd_stops);
@@ -154,7 +158,11 @@ fn frame_inputs(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameS
         setup.sources.push(info.camera_source.clone());
     }
     let mut flags: Vec<Flag> = pano.flags.clone();
-    flags.extend(flags::lens_defaults_used(frame.lens.transmission, frame.lens.vignetting, frame.lens.off_axis_deg));
+    // A factor given in the manifest or replaced by a lens profile is not a default.
+    let [t, fv, theta] = setup.lens_defaults;
+    let lens = &setup.exposure.lens;
+    let given = |default: bool, value: f64| (!default).then_some(value);
+    flags.extend(flags::lens_defaults_used(given(t, lens.transmission), given(fv, lens.vignetting), given(theta, lens.off_axis_deg)));
     flags.extend(flags::exif_missing(&setup.exif_missing));
     flags.extend(flags::white_level_guessed(loaded.white_level_guessed, loaded.white_level));
     flags.extend(loaded.white_level_suspect.clone());
@@ -169,7 +177,7 @@ fn frame_inputs(capture: &Capture, pano: &Panorama, index: usize, frame: &FrameS
 /// Stage 2 ([`Prediction`]): the view exposed with the frame's settings at calibration `scale`.
 fn predict(inputs: &FrameInputs, scale: f64, weights: [f64; 3], channels: bool) -> Prediction {
     let (luminance, saturated, rgb) = expose_view(&inputs.view, inputs.gain * scale, inputs.offset, weights, channels);
-    Prediction { scale, luminance, saturated, rgb }
+    Prediction { luminance, saturated, rgb }
 }
 
 /// Stage 3 ([`FrameComparison`]): clipped ratio, log2 statistics, bootstrap CI and the ratio map.
@@ -198,7 +206,7 @@ fn frame_flags(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameCompar
 /// Stage 4 ([`FrameExplanation`]): fits and selects the explanatory models (warm-started from
 /// the previous method's selection) and runs the uncertainty budget with `seed`.
 #[allow(clippy::too_many_arguments)]
-fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, geometry: &(Array2<f64>, Array2<f64>), warm: Option<(&Selection, f64)>, capture: &Capture, frame: &FrameSpec, pano: &Panorama, params: &RunParameters, seed: u64) -> (FrameExplanation, Option<Selection>) {
+fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, geometry: &(Array2<f64>, Array2<f64>), warm: Option<(&Selection, f64)>, capture: &Capture, pano: &Panorama, params: &RunParameters, seed: u64) -> (FrameExplanation, Option<Selection>) {
     let raw = &inputs.loaded;
     let pred_rgb = pred.rgb.as_ref().expect("the prediction keeps its channels when the explanation runs");
     let weights = pano.image.colourspace.luminance_weights();
@@ -209,7 +217,7 @@ fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComp
         meter_bound: capture.spec.meter_class.map(|c| c.bound()),
         exposure_time: inputs.setup.exposure.exposure_time,
         f_number: inputs.setup.exposure.f_number,
-        lens_defaults: [frame.lens.transmission.is_none(), frame.lens.vignetting.is_none(), frame.lens.off_axis_deg.is_none()],
+        lens_defaults: inputs.setup.lens_defaults,
         white_level_guessed: raw.white_level_guessed,
         hdri_plateau_share: pano.plateau_share,
         bootstrap_ci: Some((metrics.ci_low, metrics.ci_high)),
@@ -278,6 +286,7 @@ fn settings_row(base: &ResultRow, method: IlluminanceMethod, setup: &FrameSetup)
     row.iso = Some(setup.exposure.iso);
     row.q = Some(setup.exposure.q());
     row.sources = (!setup.sources.is_empty()).then(|| setup.sources.join("; "));
+    row.lens_profile_used = setup.profile.as_ref().map(|p| p.name.clone());
     row
 }
 
@@ -352,12 +361,11 @@ fn comparable_channels(pred: &Array3<f64>, raw: &Array3<f64>, valid: &Array2<boo
 /// The budget's seed for one row: the run seed mixed with the capture id (FNV-1a), the frame
 /// and the method, so rows are independent and reproducible whatever the thread count.
 fn mix_seed(seed: u64, id: &str, frame: usize, method: usize) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ seed;
-    for b in id.bytes().chain(frame.to_le_bytes()).chain(method.to_le_bytes()) {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
+    let mut h = crate::numeric::Fnv64::from_state(crate::numeric::Fnv64::new().finish() ^ seed);
+    h.write(id.as_bytes());
+    h.write(&frame.to_le_bytes());
+    h.write(&method.to_le_bytes());
+    h.finish()
 }
 
 /// Keeps pixels whose four neighbours are valid too: a pixel on the edge of the view (a
