@@ -2,7 +2,7 @@
 # Fault injection for `luxcheck run` (issue 22): disk full, read-only folders, a read-only
 # remount in mid-run, kill -9 during the report write and corrupted journal records. After each
 # fault the run must exit with its documented code and message (never a panic, an abort or a
-# silent exit), and after the fault is removed `luxcheck run --resume` must equal an
+# silent exit); a memory budget below a capture's need and `ulimit -v` give error rows (exit 2), and after the fault is removed `luxcheck run --resume` must equal an
 # uninterrupted run under `luxcheck compare --tolerance 0 --abs-tolerance 0`.
 #
 # Needs root for tmpfs mounts (CI runs as root). Outside root it says so and skips the mount
@@ -75,6 +75,28 @@ for where in start middle end; do
   msg="report --from journal: exit $code, $(grep -o "line $n[^;]*" "$out/summary.json" | head -1)"
   resume "journal record changed ($where, line $n)" "$out" "$msg" "$code"
 done
+
+# ---- a memory budget below one capture's need (no root needed) ----
+out="$WORK/budget"
+"$BIN" run "${FLAGS[@]}" --max-memory 48M -o "$out" > "$WORK/out" 2> "$WORK/err"; code=$?
+check "memory budget" 2 "." "$out" "$WORK/err" $code
+grep -q "needs an estimated .* more than the run's budget of 48 MiB (--max-memory" "$out/results.csv" || fail "memory budget: no error row naming the estimate and the budget: $(head -c 400 "$out/results.csv")"
+resume "memory budget 48M below every capture's estimate" "$out" "$(grep -o -m1 'needs an estimated[^,]*' "$out/results.csv")" $code
+
+# ---- ulimit -v on a large capture (a 4096x2048 HDRI, one 3000x2000 frame) ----
+big="$WORK/big-capture"
+"$BIN" synth --scene cie-clear --height 2048 --view 0,10,0 --frame-size 3000,2000 -o "$big" --quiet > /dev/null
+"$BIN" run "${FLAGS[@]}" "$big/capture.toml" -o "$WORK/big-ref" > /dev/null 2>&1; BIG_EXIT=$?
+out="$WORK/big"
+( ulimit -v 400000; exec "$BIN" run "${FLAGS[@]}" "$big/capture.toml" -o "$out" ) > "$WORK/out" 2> "$WORK/err"; code=$?
+check "ulimit -v 400000" 2 "." "$out" "$WORK/err" $code
+grep -q "needs an estimated .* address-space limit" "$out/results.csv" || fail "ulimit -v: no error row naming the estimate and the limit: $(head -c 400 "$out/results.csv")"
+msg="$(grep -o -m1 'needs an estimated[^)]*)' "$out/results.csv")"
+"$BIN" run "${FLAGS[@]}" --resume "$big/capture.toml" -o "$out" > /dev/null 2> "$WORK/resume.err"; rexit=$?
+[ "$rexit" = "$BIG_EXIT" ] || fail "ulimit -v: --resume exit $rexit, expected $BIG_EXIT: $(head -c 300 "$WORK/resume.err")"
+if "$BIN" compare "$WORK/big-ref" "$out" --tolerance 0 --abs-tolerance 0 > "$WORK/compare.out" 2>&1; then r="equal (compare --tolerance 0: exit 0)"; else r="DIFFERS"; fail "ulimit -v: --resume differs: $(head -c 400 "$WORK/compare.out")"; fi
+echo "| ulimit -v 400000 on a 4096×2048 + 3000×2000 capture | $code | $(echo "$msg" | head -c 160 | tr '|' '/') | $r |" >> "$TABLE"
+echo "== ulimit -v: exit $code; resume: $r"
 
 if [ "$(id -u)" != 0 ]; then
   if [ "${CI:-}" = "true" ]; then echo "FAILED: CI=true but not root: the tmpfs fault cases cannot run"; exit 1; fi

@@ -21,6 +21,14 @@ pub struct Args {
 /// Runs `luxcheck merge-results`.
 pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     let start = Instant::now();
-    let merged = crate::run::merge::merge_runs(&args.runs, &args.output)?;
-    run_outcome(&merged, &args.output, start.elapsed().as_secs_f64())
+    match crate::run::merge::merge_runs(&args.runs, &args.output) {
+        Ok(merged) => run_outcome(&merged, &args.output, start.elapsed().as_secs_f64()),
+        Err(e) => super::outcome::environment_fault(e, "writing the merged report", &args.output, &retry(args)),
+    }
+}
+
+/// The command line that writes the merged report again.
+fn retry(args: &Args) -> String {
+    let runs: Vec<String> = args.runs.iter().map(|p| p.display().to_string()).collect();
+    format!("luxcheck merge-results {} -o {}", runs.join(" "), args.output.display())
 }

@@ -22,6 +22,9 @@ pub const EXIT_INTERRUPTED: u8 = crate::run::EXIT_INTERRUPTED;
 /// Exit code: the run completed and nothing failed, but a capture was `inconclusive` (no pixel
 /// unsaturated in both frames, so clipping may hide any error). Codes 2 and 1 take precedence.
 pub const EXIT_INCONCLUSIVE: u8 = 4;
+/// Exit code: an environment fault (disk full, quota, read-only file system, permission, I/O
+/// error) stopped the command while writing its outputs; see [`crate::util::fault`].
+pub const EXIT_ENVIRONMENT: u8 = crate::util::fault::EXIT_ENVIRONMENT;
 
 /// The exit code of a run's rows: 2 when a capture could not be checked, 1 when one failed its
 /// tier, 4 when none failed but one was inconclusive, else 0.
@@ -74,14 +77,38 @@ pub fn run_outcome(summary: &RunSummary, out_dir: &Path, seconds: f64) -> anyhow
     Ok(Outcome { json, human, exit_code })
 }
 
-/// Exit code: an environment fault (disk full, quota, read-only file system, permission, I/O
-/// error) stopped the run while writing its outputs; see [`crate::util::fault`].
-pub const EXIT_ENVIRONMENT: u8 = crate::util::fault::EXIT_ENVIRONMENT;
+/// The outcome of `luxcheck run`: the rows ([`run_outcome`]), the captures reused from the
+/// journal, and (exit [`EXIT_INTERRUPTED`]) what an interrupted run left undone.
+pub fn of_run(outcome: &crate::run::RunOutcome) -> anyhow::Result<Outcome> {
+    let mut out = run_outcome(&outcome.summary, &outcome.out_dir, outcome.seconds)?;
+    out.json["reused"] = serde_json::json!(outcome.reused);
+    if !outcome.reused.is_empty() {
+        out.human.push_str(&format!("reused from the journal ({}): {}\n", outcome.reused.len(), outcome.reused.join(", ")));
+    }
+    if let Some(inc) = &outcome.summary.incomplete {
+        out.exit_code = EXIT_INTERRUPTED;
+        out.json["incomplete"] = serde_json::to_value(inc)?;
+        out.json["exit_code"] = serde_json::json!(EXIT_INTERRUPTED);
+        let (done, total, left, dir) = (inc.captures_done, inc.captures_total, inc.captures_not_started, outcome.out_dir.display());
+        out.human.push_str(&format!("INCOMPLETE ({}): {done} of {total} captures checked, {left} not started; `luxcheck run --resume -o {dir}` with the same inputs and flags completes it\n", inc.reason));
+    }
+    Ok(out)
+}
 
-/// The outcome of a run stopped by an environment fault: the whole message on stderr (path,
-/// errno, what to do), the fields in JSON, exit [`EXIT_ENVIRONMENT`].
-pub fn environment_outcome(err: &anyhow::Error, fault: &crate::util::fault::EnvFault, out_dir: &Path) -> Outcome {
-    eprintln!("error: {err:#}\nto continue: `luxcheck run --resume -o {}` with the same inputs and flags once the fault is fixed", out_dir.display());
+/// `err` as the outcome of an environment fault ([`environment_outcome`]) when one is behind
+/// it (found by [`crate::run::fault::find`]), else `err` itself (exit 2).
+pub fn environment_fault(err: anyhow::Error, during: &str, out_dir: &Path, retry: &str) -> anyhow::Result<Outcome> {
+    match crate::run::fault::find(&err, during) {
+        Some(f) => Ok(environment_outcome(&err, &f, out_dir, retry)),
+        None => Err(err),
+    }
+}
+
+/// The outcome of a command stopped by an environment fault: the whole message on stderr
+/// (path, errno, what to do, the command that continues), the fields in JSON, exit
+/// [`EXIT_ENVIRONMENT`].
+pub fn environment_outcome(err: &anyhow::Error, fault: &crate::util::fault::EnvFault, out_dir: &Path, retry: &str) -> Outcome {
+    eprintln!("error: {err:#}\nto continue: `{retry}` once the fault is fixed");
     let json = serde_json::json!({
         "output": out_dir.display().to_string(),
         "error": format!("{err:#}"),

@@ -39,7 +39,10 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         Source::Journal => ReportSource::Journal,
         Source::Summary => ReportSource::Summary,
     };
-    let (summary, source) = crate::run::rebuild_report(&args.dir, from)?;
+    let (summary, source) = match crate::run::rebuild_report(&args.dir, from) {
+        Ok(r) => r,
+        Err(e) => return super::outcome::environment_fault(e, "writing the report", &args.dir, &format!("luxcheck report {}", args.dir.display())),
+    };
     let mut outcome = run_outcome(&summary, &args.dir, start.elapsed().as_secs_f64())?;
     outcome.json["source"] = serde_json::json!(if source == ReportSource::Journal { JOURNAL_FILE } else { SUMMARY_FILE });
     if let Some(inc) = &summary.incomplete {

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use super::{run_outcome, Global, Outcome};
+use super::{Global, Outcome};
 use crate::compare::{CompareOptions, Tier};
 use crate::photometry::IlluminanceMethod;
 use crate::run::shard::{parse_shard, resolve_shard, ShardArg};
@@ -58,6 +58,11 @@ pub struct Args {
     /// /usr/share/lensfun/version_1).
     #[arg(long, value_name = "DIR")]
     pub lensfun_db: Option<PathBuf>,
+    /// Memory the captures in flight may use together (e.g. `4G`; K, M, G, T are 1024-based).
+    /// Default: the process's cgroup limit (Slurm `--mem`, containers) or `ulimit -v`, else
+    /// 80 % of physical memory. A capture estimated to need more alone is an `error` row.
+    #[arg(long, value_name = "SIZE", value_parser = crate::run::memory::parse_size)]
+    pub max_memory: Option<u64>,
     /// Also write the JUnit XML to FILE (the run folder always has `junit.xml`).
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
@@ -85,31 +90,9 @@ pub fn run(args: &Args, global: Global) -> anyhow::Result<Outcome> {
         plots: !args.no_plots,
         lensfun_db: args.lensfun_db.clone(),
     };
-    let request = RunRequest { inputs, output, parameters, shard, resume: args.resume, junit: args.junit.clone(), quiet: global.quiet };
-    let outcome = match crate::run::run(&request) {
-        Ok(o) => o,
-        Err(e) => match crate::run::fault::find(&e, "writing the run's outputs") {
-            Some(f) => return Ok(super::outcome::environment_outcome(&e, &f, &request.output)),
-            None => return Err(e),
-        },
-    };
-    let mut out = run_outcome(&outcome.summary, &outcome.out_dir, outcome.seconds)?;
-    out.json["reused"] = serde_json::json!(outcome.reused);
-    if !outcome.reused.is_empty() {
-        out.human.push_str(&format!("reused from the journal ({}): {}\n", outcome.reused.len(), outcome.reused.join(", ")));
+    let request = RunRequest { inputs, output, parameters, shard, resume: args.resume, junit: args.junit.clone(), quiet: global.quiet, max_memory: args.max_memory };
+    match crate::run::run(&request) {
+        Ok(outcome) => super::outcome::of_run(&outcome),
+        Err(e) => super::outcome::environment_fault(e, "writing the run's outputs", &request.output, &format!("luxcheck run --resume -o {}", request.output.display())),
     }
-    if let Some(inc) = &outcome.summary.incomplete {
-        out.exit_code = super::EXIT_INTERRUPTED;
-        out.json["incomplete"] = serde_json::to_value(inc)?;
-        out.json["exit_code"] = serde_json::json!(super::EXIT_INTERRUPTED);
-        out.human.push_str(&format!(
-            "INCOMPLETE ({}): {} of {} captures checked, {} not started; `luxcheck run --resume -o {}` with the same inputs and flags completes it\n",
-            inc.reason,
-            inc.captures_done,
-            inc.captures_total,
-            inc.captures_not_started,
-            outcome.out_dir.display()
-        ));
-    }
-    Ok(out)
 }

@@ -193,12 +193,21 @@ fn chromaticities_of(cs: Colourspace) -> Chromaticities {
 }
 
 /// A channel's samples as f32, borrowed when they already are (no copy of large planes).
-fn samples_as_f32(samples: &FlatSamples) -> std::borrow::Cow<'_, [f32]> {
-    match samples {
-        FlatSamples::F16(v) => v.iter().map(|s| s.to_f32()).collect::<Vec<_>>().into(),
+fn samples_as_f32<'a>(path: &Path, samples: &'a FlatSamples) -> Result<std::borrow::Cow<'a, [f32]>, ImageError> {
+    let converted = |n: usize| super::try_buffer(path, n, 0f32, "a channel converted to f32");
+    Ok(match samples {
+        FlatSamples::F16(v) => {
+            let mut out = converted(v.len())?;
+            out.iter_mut().zip(v).for_each(|(o, s)| *o = s.to_f32());
+            out.into()
+        }
         FlatSamples::F32(v) => v.as_slice().into(),
-        FlatSamples::U32(v) => v.iter().map(|&s| s as f32).collect::<Vec<_>>().into(),
-    }
+        FlatSamples::U32(v) => {
+            let mut out = converted(v.len())?;
+            out.iter_mut().zip(v).for_each(|(o, &s)| *o = s as f32);
+            out.into()
+        }
+    })
 }
 
 /// What the header inspection chose: the layer, its channels and its compression.
@@ -348,7 +357,7 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
                 ),
             });
         }
-        let plane = samples_as_f32(&channel.sample_data);
+        let plane = samples_as_f32(path, &channel.sample_data)?;
         if plane.len() != width * height {
             return Err(ImageError::Decode {
                 path: path.to_path_buf(),
@@ -361,7 +370,7 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
         planes.push(plane);
     }
     // Interleave rows in parallel (a copy: the values are the planes' own).
-    let mut interleaved = vec![0f32; width * height * 3];
+    let mut interleaved = super::try_buffer(path, width * height * 3, 0f32, &format!("its {width}×{height} RGB pixels"))?;
     {
         use rayon::prelude::*;
         let planes = &planes;

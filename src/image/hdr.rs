@@ -40,7 +40,7 @@ pub fn read_radiance(path: &Path) -> Result<Image, ImageError> {
             file_len,
             256,
         )?;
-        let mut bytes = vec![0u8; decoder.total_bytes() as usize];
+        let mut bytes = super::try_buffer(path, decoder.total_bytes() as usize, 0u8, &format!("its {width}×{height} RGB pixels"))?;
         decoder.read_image(&mut bytes).map_err(image_error)?;
         Ok((meta, width as usize, height as usize, bytes))
     })
@@ -49,10 +49,9 @@ pub fn read_radiance(path: &Path) -> Result<Image, ImageError> {
     if width == 0 || height == 0 {
         return Err(decode_error(format!("the image is empty ({width}×{height})")));
     }
-    let values: Vec<f32> = bytes
-        .chunks_exact(4)
-        .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
+    let mut values = super::try_buffer(path, bytes.len() / 4, 0f32, &format!("its {width}×{height} RGB pixels"))?;
+    values.iter_mut().zip(bytes.chunks_exact(4)).for_each(|(v, b)| *v = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]));
+    drop(bytes);
     let pixels = Array3::from_shape_vec((height, width, 3), values).map_err(|e| decode_error(e.to_string()))?;
     let mut image = Image::new(pixels, Colourspace::Srgb);
     if meta.exposure.is_some_and(|e| e != 1.0) {

@@ -153,6 +153,23 @@ impl ImageFormat {
     }
 }
 
+/// A buffer of `n` copies of `fill` for the pixels of `path` (`what`: e.g. "its 8192×4096 RGB
+/// pixels"), allocated with `Vec::try_reserve_exact` so that a failed allocation is an error
+/// naming the file and the size (that capture's error) instead of the process abort of an
+/// infallible allocation (`handle_alloc_error`).
+pub(crate) fn try_buffer<T: Clone>(path: &Path, n: usize, fill: T, what: &str) -> Result<Vec<T>, ImageError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| ImageError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::new(
+            std::io::ErrorKind::OutOfMemory,
+            format!("out of memory: cannot allocate {} MiB for {what} (free memory, or give the run a larger memory limit)", (n as u128 * std::mem::size_of::<T>() as u128) >> 20),
+        ),
+    })?;
+    v.resize(n, fill);
+    Ok(v)
+}
+
 /// Reads an image by its content (magic bytes), not its name: OpenEXR, Radiance RGBE,
 /// TIFF, PNG or JPEG. HDR formats are returned as stored (linear); 8/16-bit formats are
 /// returned as stored values scaled to [0, 1] *without* linearisation (the raw module

@@ -7,9 +7,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use rayon::prelude::*;
-
 use super::fault::{self, EnvFault};
+use super::memory::{self, Budget, Gate};
 use super::finish::Finisher;
 use super::plan::CaptureKey;
 use super::signals::{self, Stop};
@@ -41,6 +40,8 @@ pub struct Execution<'a> {
     pub quiet: bool,
     /// When the run started.
     pub start: Instant,
+    /// How much memory the captures in flight may use together.
+    pub budget: Budget,
 }
 
 /// Checks `todo` in parallel, appending each capture's record to `writer`, then writes the
@@ -93,53 +94,79 @@ pub fn execute(todo: &[&(Capture, Fingerprint)], writer: JournalWriter, ex: Exec
     let set_fault = |f: EnvFault| {
         env_fault.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(f);
     };
-    let checked: Vec<bool> = todo
-        .par_iter()
-        .map(|(c, fp)| {
-            if stop.requested() || faulted() {
-                return false;
+    // One worker thread per pool thread takes the next capture; the memory gate holds it back
+    // until its estimate fits beside the captures in flight ([`super::memory`]). Plain threads,
+    // not rayon jobs: a rayon worker waiting at the gate could be the one a capture's inner
+    // parallel loop is waiting on.
+    let gate = Gate::new(&ex.budget);
+    let next = AtomicUsize::new(0);
+    let not_started = AtomicUsize::new(0);
+    let check_one = |c: &Capture, fp: &Fingerprint| {
+        if stop.requested() || faulted() {
+            not_started.fetch_add(1, Ordering::SeqCst);
+            return;
+        }
+        started_count.fetch_add(1, Ordering::SeqCst);
+        let (id, manifest) = (c.spec.id.clone(), c.manifest.display().to_string());
+        let estimate = memory::estimate(c, ex.parameters);
+        let bytes = estimate.as_ref().map_or(0, |e| e.bytes);
+        let (rows, fingerprint) = match &estimate {
+            Some(e) if !gate.fits(e.bytes) => {
+                // Not a result of its inputs alone: with a larger budget it runs, so its record
+                // has no fingerprint and `--resume` tries it again.
+                let why = format!("needs an estimated {} of memory ({}), more than the run's budget of {} ({}): run it with a larger --max-memory or on a machine with more memory", memory::show(e.bytes + memory::BASE_BYTES), e.what, memory::show(ex.budget.bytes), ex.budget.source);
+                (vec![crate::results::ResultRow::failed(&id, &manifest, why)], None)
             }
-            started_count.fetch_add(1, Ordering::SeqCst);
-            let rows = check_capture(c, ex.parameters, ex.sink, ex.progress.as_ref());
-            let (id, manifest) = (c.spec.id.clone(), c.manifest.display().to_string());
-            let failures = ex.plots.map(|p| p.take_failures(&id)).unwrap_or_default();
-            let plot_fault = failures.iter().find_map(|f| f.environment.clone());
-            for f in failures.iter().filter(|f| f.environment.is_none()) {
-                if !ex.quiet {
-                    eprintln!("luxcheck: warning: {id} frame {}: plot not written: {}", f.frame, f.message);
+            _ => {
+                let _admitted = gate.enter(bytes);
+                (check_capture(c, ex.parameters, ex.sink, ex.progress.as_ref()), Some(fp.clone()))
+            }
+        };
+        let failures = ex.plots.map(|p| p.take_failures(&id)).unwrap_or_default();
+        let plot_fault = failures.iter().find_map(|f| f.environment.clone());
+        for f in failures.iter().filter(|f| f.environment.is_none()) {
+            if !ex.quiet {
+                eprintln!("luxcheck: warning: {id} frame {}: plot not written: {}", f.frame, f.message);
+            }
+        }
+        // A capture whose plots hit an environment fault keeps its numbers, but its record
+        // has no fingerprint, so `--resume` checks it again and writes the missing plots.
+        let fingerprint = if plot_fault.is_some() { None } else { fingerprint };
+        let record = readable_record(CaptureRecord { capture: id.clone(), manifest: manifest.clone(), fingerprint, rows });
+        let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
+        let mut appended = Ok(());
+        if let Some(f) = &plot_fault {
+            appended = w.append(&Record::Fault(FaultRecord { capture: id.clone(), manifest: manifest.clone(), errno: f.errno.into(), message: f.to_string() }));
+            set_fault(f.clone());
+        }
+        match appended.and_then(|()| w.append(&record)) {
+            Ok(()) => done.lock().unwrap_or_else(|e| e.into_inner()).push((id.clone(), manifest)),
+            Err(e) => {
+                let e = anyhow::Error::new(e);
+                match fault::find(&e, "appending to the journal") {
+                    Some(f) => set_fault(f),
+                    None => journal_errors.lock().unwrap_or_else(|e| e.into_inner()).push(format!("{e:#}")),
                 }
             }
-            // A capture whose plots hit an environment fault keeps its numbers, but its record
-            // has no fingerprint, so `--resume` checks it again and writes the missing plots.
-            let fingerprint = if plot_fault.is_some() { None } else { Some(fp.clone()) };
-            let record = readable_record(CaptureRecord { capture: id.clone(), manifest: manifest.clone(), fingerprint, rows });
-            let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
-            let mut appended = Ok(());
-            if let Some(f) = &plot_fault {
-                appended = w.append(&Record::Fault(FaultRecord { capture: id.clone(), manifest: manifest.clone(), errno: f.errno.into(), message: f.to_string() }));
-                set_fault(f.clone());
-            }
-            match appended.and_then(|()| w.append(&record)) {
-                Ok(()) => done.lock().unwrap_or_else(|e| e.into_inner()).push((id.clone(), manifest)),
-                Err(e) => {
-                    let e = anyhow::Error::new(e);
-                    match fault::find(&e, "appending to the journal") {
-                        Some(f) => set_fault(f),
-                        None => journal_errors.lock().unwrap_or_else(|e| e.into_inner()).push(format!("{e:#}")),
-                    }
+        }
+        drop(w);
+        progress.inc(1);
+        progress.set_message(id);
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..rayon::current_num_threads().clamp(1, todo.len().max(1)) {
+            scope.spawn(|| {
+                while let Some((c, fp)) = todo.get(next.fetch_add(1, Ordering::SeqCst)).map(|t| (&t.0, &t.1)) {
+                    check_one(c, fp);
                 }
-            }
-            drop(w);
-            progress.inc(1);
-            progress.set_message(id);
-            true
-        })
-        .collect();
+            });
+        }
+    });
     progress.finish_and_clear();
     if let Some(e) = journal_errors.into_inner().unwrap_or_default().first() {
         anyhow::bail!("cannot append to the journal: {e}");
     }
-    let not_started = checked.iter().filter(|ok| !**ok).count();
+    let not_started = not_started.into_inner();
     let began = todo.len() - not_started;
 
     let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());

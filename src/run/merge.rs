@@ -8,8 +8,6 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
-
 use super::shard::{parse_shard, ShardArg};
 use crate::report;
 use crate::results::parameters::{self, SHARD_KEY};
@@ -94,16 +92,25 @@ pub fn merge_summaries(runs: &[PathBuf]) -> anyhow::Result<RunSummary> {
 pub fn merge_runs(runs: &[PathBuf], output: &Path) -> anyhow::Result<RunSummary> {
     let merged = merge_summaries(runs)?;
     let plots_out = output.join("plots");
-    std::fs::create_dir_all(&plots_out).with_context(|| format!("cannot create {}", plots_out.display()))?;
+    std::fs::create_dir_all(&plots_out).map_err(|e| written(&plots_out, e, "creating the merged plots folder", format!("cannot create {}", plots_out.display())))?;
     for dir in runs {
         let dir = if dir.is_dir() { dir.clone() } else { dir.parent().map(|p| p.to_path_buf()).unwrap_or_default() };
         for plot in merged.rows.iter().flat_map(|r| r.plots.iter()) {
             let (from, to) = (dir.join(plot), output.join(plot));
             if from != to && from.exists() {
-                std::fs::copy(&from, &to).with_context(|| format!("cannot copy {} to {}", from.display(), to.display()))?;
+                std::fs::copy(&from, &to).map_err(|e| written(&to, e, "copying a shard's plot", format!("cannot copy {} to {}", from.display(), to.display())))?;
             }
         }
     }
     report::write_run_outputs(output, &merged)?;
     Ok(merged)
+}
+
+/// The error of writing `path`: its environment fault ([`super::fault::EnvFault`], exit 5) when
+/// it is one, else `err` with `context`.
+fn written(path: &Path, err: std::io::Error, during: &str, context: String) -> anyhow::Error {
+    match super::fault::EnvFault::of(path, &err, during) {
+        Some(f) => anyhow::Error::new(f).context(context),
+        None => anyhow::Error::new(err).context(context),
+    }
 }

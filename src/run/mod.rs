@@ -16,6 +16,7 @@ pub mod execute;
 pub mod fault;
 pub mod finish;
 pub mod lock;
+pub mod memory;
 pub mod merge;
 pub mod plan;
 pub mod shard;
@@ -50,6 +51,11 @@ pub struct RunRequest {
     pub junit: Option<PathBuf>,
     /// No progress bars or messages on stderr.
     pub quiet: bool,
+    /// Memory the captures in flight may use together, bytes (`--max-memory`); `None`: the
+    /// process's cgroup or address-space limit, else 80 % of physical memory
+    /// ([`memory::budget`]). Only how many captures run at once depends on it, never a
+    /// result, so it is not one of the run's parameters (`--resume` may change it).
+    pub max_memory: Option<u64>,
 }
 
 /// What a run produced.
@@ -114,7 +120,7 @@ pub fn run(request: &RunRequest) -> anyhow::Result<RunOutcome> {
     let progress = (!request.quiet && std::io::stderr().is_terminal()).then(indicatif::MultiProgress::new);
     let sink = crate::report::PlotSink::new(out_dir.clone(), request.parameters.plots);
     let finisher = std::sync::Arc::new(finish::Finisher { out_dir: out_dir.clone(), started: started.to_rfc3339(), inputs: header.inputs.clone(), parameters, input_set: plan.input_set.clone(), junit: request.junit.clone() });
-    let execution = execute::Execution { parameters: &request.parameters, sink: &sink, plots: Some(&sink), progress, base_keys: keys, finisher, quiet: request.quiet, start };
+    let execution = execute::Execution { parameters: &request.parameters, sink: &sink, plots: Some(&sink), progress, base_keys: keys, finisher, quiet: request.quiet, start, budget: memory::budget(request.max_memory) };
     let summary = execute::execute(&resume.todo, writer, execution)?;
     drop(lock);
     Ok(RunOutcome { summary, reused: resume.reused.into_iter().map(|(id, _)| id).collect(), out_dir, seconds: start.elapsed().as_secs_f64() })

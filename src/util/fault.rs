@@ -39,9 +39,9 @@ pub fn environment_errno(err: &std::io::Error) -> Option<&'static str> {
 
 fn advice(errno: &str) -> &'static str {
     match errno {
-        "ENOSPC" | "EDQUOT" => "free space (or raise the quota) and run `luxcheck run --resume -o DIR` with the same inputs and flags",
-        "EROFS" | "EACCES" | "EPERM" => "make the output folder writable (or choose another with -o) and run `luxcheck run --resume -o DIR` with the same inputs and flags",
-        _ => "check the device (dmesg), then run `luxcheck run --resume -o DIR` with the same inputs and flags",
+        "ENOSPC" | "EDQUOT" => "free space (or raise the quota), then run the command again (a run: `luxcheck run --resume -o DIR` with the same inputs and flags)",
+        "EROFS" | "EACCES" | "EPERM" => "make the output folder writable, then run the command again (a run: `luxcheck run --resume -o DIR` with the same inputs and flags)",
+        _ => "check the device (dmesg), then run the command again (a run: `luxcheck run --resume -o DIR` with the same inputs and flags)",
     }
 }
 
