@@ -228,7 +228,7 @@ fn run_refuses_another_runs_journal_a_live_lock_and_a_journal_of_another_version
     assert!(err.contains("another luxcheck run") && err.contains(&std::process::id().to_string()), "{err}");
     std::fs::remove_file(out.join(".luxcheck.lock")).unwrap();
 
-    let text = std::fs::read_to_string(out.join(JOURNAL_FILE)).unwrap().replacen("\"version\":1", "\"version\":7", 1);
+    let text = std::fs::read_to_string(out.join(JOURNAL_FILE)).unwrap().replacen("\"version\":2", "\"version\":7", 1);
     std::fs::write(out.join(JOURNAL_FILE), &text).unwrap();
     let (code, _, err) = lux(&args(&["--resume"]));
     assert_eq!(code, 2);

@@ -13,8 +13,10 @@
 //! the [`RunOutcome`].
 
 pub mod execute;
+pub mod fault;
 pub mod finish;
 pub mod lock;
+pub mod memory;
 pub mod merge;
 pub mod plan;
 pub mod shard;
@@ -23,8 +25,6 @@ pub mod signals;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
-
-use anyhow::Context;
 
 use crate::journal::{CaptureRecord, Header, Journal, Record, Writer as JournalWriter, JOURNAL_FILE, JOURNAL_FORMAT, JOURNAL_VERSION};
 pub use crate::results::parameters::RunParameters;
@@ -51,6 +51,11 @@ pub struct RunRequest {
     pub junit: Option<PathBuf>,
     /// No progress bars or messages on stderr.
     pub quiet: bool,
+    /// Memory the captures in flight may use together, bytes (`--max-memory`); `None`: the
+    /// process's cgroup or address-space limit, else 80 % of physical memory
+    /// ([`memory::budget`]). Only how many captures run at once depends on it, never a
+    /// result, so it is not one of the run's parameters (`--resume` may change it).
+    pub max_memory: Option<u64>,
 }
 
 /// What a run produced.
@@ -72,7 +77,12 @@ pub fn run(request: &RunRequest) -> anyhow::Result<RunOutcome> {
     let start = Instant::now();
     let started = chrono::Utc::now();
     let out_dir = request.output.clone();
-    std::fs::create_dir_all(&out_dir).with_context(|| format!("cannot create output folder {}", out_dir.display()))?;
+    if let Err(e) = std::fs::create_dir_all(&out_dir) {
+        return Err(match fault::EnvFault::of(&out_dir, &e, "creating the output folder") {
+            Some(f) => f.into(),
+            None => anyhow::Error::new(e).context(format!("cannot create output folder {}", out_dir.display())),
+        });
+    }
     let lock = lock::Lock::acquire(&out_dir, request.quiet)?;
     let journal_path = out_dir.join(JOURNAL_FILE);
     if journal_path.exists() && !request.resume {
@@ -108,9 +118,9 @@ pub fn run(request: &RunRequest) -> anyhow::Result<RunOutcome> {
     }
 
     let progress = (!request.quiet && std::io::stderr().is_terminal()).then(indicatif::MultiProgress::new);
-    let sink = crate::report::PlotSink { out_dir: out_dir.clone(), enabled: request.parameters.plots };
+    let sink = crate::report::PlotSink::new(out_dir.clone(), request.parameters.plots);
     let finisher = std::sync::Arc::new(finish::Finisher { out_dir: out_dir.clone(), started: started.to_rfc3339(), inputs: header.inputs.clone(), parameters, input_set: plan.input_set.clone(), junit: request.junit.clone() });
-    let execution = execute::Execution { parameters: &request.parameters, sink: &sink, progress, base_keys: keys, finisher, quiet: request.quiet, start };
+    let execution = execute::Execution { parameters: &request.parameters, sink: &sink, plots: Some(&sink), progress, base_keys: keys, finisher, quiet: request.quiet, start, budget: memory::budget(request.max_memory) };
     let summary = execute::execute(&resume.todo, writer, execution)?;
     drop(lock);
     Ok(RunOutcome { summary, reused: resume.reused.into_iter().map(|(id, _)| id).collect(), out_dir, seconds: start.elapsed().as_secs_f64() })
@@ -128,6 +138,9 @@ fn open_journal(path: &std::path::Path, header: &Header, quiet: bool) -> anyhow:
     }
     if j.torn > 0 && !quiet {
         eprintln!("luxcheck: {}: dropped a torn last record ({} bytes) left by an interrupted write", path.display(), j.torn);
+    }
+    for s in j.skipped.iter().filter(|_| !quiet) {
+        eprintln!("luxcheck: warning: {}: skipped {s}; its capture is checked again", path.display());
     }
     Ok((JournalWriter::reopen(path, &j)?, Some(j)))
 }
