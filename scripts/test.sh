@@ -63,8 +63,11 @@ export LUXCHECK_SKIP_LOG="$SKIP_LOG"
 mkdir -p target
 : > "$SKIP_LOG"
 
-echo "== cargo build --release"
-cargo build --release --locked
+# One build: `cargo test --no-run` also builds target/release/luxcheck (the integration tests
+# run it), with the dependencies' features unified with the dev-dependencies'. A separate
+# `cargo build --release` would compile every dependency a second time with other features.
+echo "== cargo test --release --no-run (builds the tests and target/release/luxcheck)"
+cargo test --release --locked --no-run
 echo "== cargo test --release"
 cargo test --release --locked
 
