@@ -15,7 +15,9 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -210,3 +212,21 @@ def test_check_argument_errors(tmp_path):
         luxcheck.check(DATASET, errors="ignore")
     with pytest.raises(ValueError, match=r"paths: an empty list"):
         luxcheck.check([])
+
+
+def test_sigterm_ends_the_interpreter_after_check_returns(tmp_path):
+    # luxcheck::run installs SIGINT/SIGTERM handlers for the run (the CLI's "finish the captures
+    # in flight"); check() puts Python's dispositions back, so SIGTERM ends the process again.
+    script = (
+        "import sys, time, luxcheck\n"
+        f"luxcheck.check({str(DATASET / 'clean-overcast')!r}, bootstrap=10, explain=False, methods='exact')\n"
+        "print('checked', flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "checked"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=20) == -signal.SIGTERM
+    finally:
+        proc.kill()
