@@ -79,7 +79,7 @@ done
 # ---- a memory budget below one capture's need (no root needed) ----
 out="$WORK/budget"
 "$BIN" run "${FLAGS[@]}" --max-memory 48M -o "$out" > "$WORK/out" 2> "$WORK/err"; code=$?
-check "memory budget" 2 "." "$out" "$WORK/err" $code
+check "memory budget" 2 "needs an estimated" "$out" "$out/results.csv" $code
 grep -q "needs an estimated .* more than the run's budget of 48 MiB (--max-memory" "$out/results.csv" || fail "memory budget: no error row naming the estimate and the budget: $(head -c 400 "$out/results.csv")"
 resume "memory budget 48M below every capture's estimate" "$out" "$(grep -o -m1 'needs an estimated[^,]*' "$out/results.csv")" $code
 
@@ -89,7 +89,7 @@ big="$WORK/big-capture"
 "$BIN" run "${FLAGS[@]}" "$big/capture.toml" -o "$WORK/big-ref" > /dev/null 2>&1; BIG_EXIT=$?
 out="$WORK/big"
 ( ulimit -v 400000; exec "$BIN" run "${FLAGS[@]}" "$big/capture.toml" -o "$out" ) > "$WORK/out" 2> "$WORK/err"; code=$?
-check "ulimit -v 400000" 2 "." "$out" "$WORK/err" $code
+check "ulimit -v 400000" 2 "needs an estimated" "$out" "$out/results.csv" $code
 grep -q "needs an estimated .* address-space limit" "$out/results.csv" || fail "ulimit -v: no error row naming the estimate and the limit: $(head -c 400 "$out/results.csv")"
 msg="$(grep -o -m1 'needs an estimated[^)]*)' "$out/results.csv")"
 "$BIN" run "${FLAGS[@]}" --resume "$big/capture.toml" -o "$out" > /dev/null 2> "$WORK/resume.err"; rexit=$?
@@ -136,8 +136,10 @@ umount "$MNT"
 # ---- a read-only remount in mid-run (after the second journal record) ----
 mount -t tmpfs -o size=512m tmpfs "$MNT"
 "$BIN" run "${FLAGS[@]}" -o "$MNT/out" > /dev/null 2> "$WORK/err" & pid=$!
-for _ in $(seq 600); do [ "$(wc -l < "$MNT/out/journal.jsonl" 2>/dev/null || echo 0)" -ge 3 ] && break; sleep 0.1; done
-mount -o remount,ro "$MNT"
+for _ in $(seq 600); do [ "$( { wc -l < "$MNT/out/journal.jsonl"; } 2>/dev/null || echo 0)" -ge 3 ] && break; sleep 0.1; done
+# The journal is closed between appends; a plot being written makes the remount busy: retry.
+for _ in $(seq 500); do mount -o remount,ro "$MNT" 2>/dev/null && break; sleep 0.01; done
+findmnt -n -o OPTIONS "$MNT" | grep -q '^ro' || fail "read-only remount: the tmpfs could not be remounted read-only mid-run"
 wait $pid; code=$?
 check "read-only remount" 5 "EROFS" "$MNT/out" "$WORK/err" $code
 mount -o remount,rw "$MNT"

@@ -344,17 +344,19 @@ pub fn summary_of(
     crate::results::RunSummary { tool: format!("luxcheck {}", env!("CARGO_PKG_VERSION")), started, seconds, inputs, parameters, counts: crate::results::Counts::of(&rows), rows, incomplete }
 }
 
-/// An open journal being appended to.
+/// A journal being appended to. The file is opened for each record and closed after its
+/// `fsync`, so between records the run holds no file open for writing on the output's file
+/// system (an administrator can remount it read-only mid-run; the next append then fails with
+/// `EROFS`, an environment fault).
 pub struct Writer {
     path: PathBuf,
-    file: File,
 }
 
 impl Writer {
     /// Creates a new journal at `path` (replacing none: it must not exist) with `header`.
     pub fn create(path: &Path, header: &Header) -> Result<Self, JournalError> {
-        let file = OpenOptions::new().create_new(true).append(true).open(path).map_err(|source| JournalError::Io { path: path.to_path_buf(), source })?;
-        let mut w = Self { path: path.to_path_buf(), file };
+        OpenOptions::new().create_new(true).append(true).open(path).map_err(|source| JournalError::Io { path: path.to_path_buf(), source })?;
+        let mut w = Self { path: path.to_path_buf() };
         w.append(&Record::Header(header.clone()))?;
         Ok(w)
     }
@@ -369,18 +371,25 @@ impl Writer {
             file.set_len(len - journal.torn as u64).map_err(io)?;
             file.sync_all().map_err(io)?;
         }
-        Ok(Self { path: path.to_path_buf(), file })
+        Ok(Self { path: path.to_path_buf() })
     }
 
-    /// Appends one record as one line, then flushes and `fsync`s it (`File::sync_data`).
+    /// Appends one record as one line (one `write` of the whole line), then flushes and
+    /// `fsync`s it (`File::sync_data`).
     pub fn append(&mut self, record: &Record) -> Result<(), JournalError> {
         let io = |source| JournalError::Io { path: self.path.clone(), source };
         let json = serde_json::to_vec(record).map_err(|e| io(std::io::Error::other(e)))?;
         let mut line = with_checksum(&json);
         line.push(b'\n');
-        self.file.write_all(&line).map_err(io)?;
-        self.file.flush().map_err(io)?;
-        self.file.sync_data().map_err(io)
+        let mut file: File = OpenOptions::new().append(true).open(&self.path).map_err(io)?;
+        let before = file.metadata().map_err(io)?.len();
+        let written = file.write_all(&line).and_then(|()| file.flush()).and_then(|()| file.sync_data());
+        if written.is_err() {
+            // A partial line (disk full mid-write) is cut off, best effort, so that the next
+            // record (e.g. the end record, once space is freed) starts on its own line.
+            let _ = file.set_len(before);
+        }
+        written.map_err(io)
     }
 }
 

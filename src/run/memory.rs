@@ -20,20 +20,20 @@ use crate::results::parameters::RunParameters;
 // Calibrated on 2026-12-17 against `/usr/bin/time` peak RSS of single-capture runs of
 // `luxcheck synth` captures (cie-clear, f32 ZIP EXR, 16-bit DNG frames; docs/validation/faults.md).
 // What the code holds per pixel agrees: reading an f32 EXR holds its decoded planes (12 B) and
-// the interleaved RGB (12 B); the panorama then keeps RGB f32 and an f32 luminance (16 B);
-// a superpixel-developed frame costs ~14 B per sensor site (mapped file, u16 samples, f64
-// RGB and luminance at a quarter of the sites, the rendered view, ratio map), and the
-// explanation ~16 B more (its geometry maps and the clipped f64 RGB prediction).
+// the interleaved RGB (12 B); the panorama then keeps its RGB f32 (12 B); a superpixel-developed
+// frame costs ~20 B per sensor site (mapped file, u16 samples, f64 RGB and luminance at a
+// quarter of the sites, the rendered view, ratio map), and the explanation ~15.5 B more (its
+// geometry maps and the clipped f64 RGB prediction).
 /// Resident memory of the process before any capture (binary, thread pool, allocator), bytes.
 pub const BASE_BYTES: u64 = 40 << 20;
 /// Bytes per HDRI pixel while the HDRI is read (decoded planes and interleaved RGB, f32).
 const HDRI_READ: f64 = 24.0;
-/// Bytes per HDRI pixel held while its frames are checked (RGB and luminance, f32).
-const HDRI_HELD: f64 = 16.0;
+/// Bytes per HDRI pixel held while its frames are checked (RGB f32).
+const HDRI_HELD: f64 = 12.0;
 /// Bytes per frame pixel (raw sensor site, or render pixel) while a frame is checked.
-const FRAME: f64 = 14.0;
+const FRAME: f64 = 20.0;
 /// Extra bytes per frame pixel when the explanation runs.
-const FRAME_EXPLAIN: f64 = 16.0;
+const FRAME_EXPLAIN: f64 = 15.5;
 
 /// How much memory the captures in flight may use together.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -119,7 +119,13 @@ fn cgroup_limit() -> Option<Budget> {
     best
 }
 
-/// `RLIMIT_AS` (`ulimit -v`) less the address space already mapped (`VmSize`), when set.
+/// Address space glibc's malloc may reserve per thread (one arena, `HEAP_MAX_SIZE` = 64 MiB
+/// on 64-bit) plus the thread's stack (2 MiB, Rust's default).
+const THREAD_RESERVE: u64 = 66 << 20;
+
+/// `RLIMIT_AS` (`ulimit -v`), when set, less the address space already mapped (`VmSize`) and
+/// what the run's threads may reserve without using it (arenas, stacks): an address-space
+/// limit counts reservations, which resident memory does not.
 fn address_space_limit() -> Option<Budget> {
     let mut lim = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
     // SAFETY: getrlimit writes the limit into the struct we own; no other memory is touched.
@@ -127,11 +133,12 @@ fn address_space_limit() -> Option<Budget> {
         return None;
     }
     let mapped = status_kib("VmSize:").unwrap_or(0) * 1024;
-    // The budget counts resident memory; the mapped address space beyond it (thread stacks,
-    // allocator arenas) is what the process already holds, so only the rest is for captures.
-    let rss = status_kib("VmRSS:").unwrap_or(0) * 1024;
-    let bytes = (lim.rlim_cur as u64).saturating_sub(mapped.saturating_sub(rss));
-    Some(Budget { bytes, source: format!("the address-space limit (ulimit -v {} KiB, {} already mapped)", lim.rlim_cur / 1024, show(mapped)) })
+    // The pool's threads, one capture worker per pool thread, and the main thread.
+    let threads = 2 * rayon::current_num_threads() as u64 + 1;
+    let reserved = threads * THREAD_RESERVE;
+    // The budget counts the process's base (BASE_BYTES) in: add back what is mapped of it.
+    let bytes = (lim.rlim_cur as u64).saturating_sub(mapped + reserved) + BASE_BYTES.min(mapped);
+    Some(Budget { bytes, source: format!("the address-space limit: ulimit -v {} KiB, less {} mapped and {} that {threads} threads' stacks and allocator arenas may reserve", lim.rlim_cur / 1024, show(mapped), show(reserved)) })
 }
 
 fn status_kib(key: &str) -> Option<u64> {
