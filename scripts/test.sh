@@ -72,14 +72,6 @@ export LUXCHECK_BIN
 status=0
 for script in scripts/crosscheck_*.py; do
   [ -e "$script" ] || continue
-  if [ "$script" = scripts/crosscheck_lensfun.py ]; then
-    # Not a gate yet (issue 25 open): its per-pixel vignetting and distortion rows disagree with
-    # lensfunpy 1.18.0 for reasons not understood (docs/reference/lenses.md). It runs and its
-    # rows are printed, but a failure does not fail the test command.
-    echo "== $script (reported, not gated: docs/reference/lenses.md)"
-    "$VENV/bin/python" "$script" --luxcheck "$LUXCHECK_BIN" || echo "NOT GATED: $script reported disagreements"
-    continue
-  fi
   echo "== $script"
   if ! "$VENV/bin/python" "$script" --luxcheck "$LUXCHECK_BIN"; then
     echo "FAILED: $script"

@@ -205,6 +205,14 @@ pub struct Lens {
     pub other_calibration_focals: Vec<f64>,
 }
 
+/// Whether a lens name contains "adapter", "reducer", "booster", "extender" or "converter"
+/// (case-sensitive, as lensfun 0.3.4's `lfLens::GuessParameters` tests with `strstr`): the focal
+/// length and f-number written in such a name are the main lens's, not the combination's, so
+/// lensfun does not parse them.
+fn names_an_accessory(model: &str) -> bool {
+    ["adapter", "reducer", "booster", "extender", "converter"].iter().any(|w| model.contains(w))
+}
+
 impl Lens {
     /// lensfun's `lfLens::GuessParameters`: fills the focal range and f-number range the file
     /// did not give, first from the model name ([`parse_lens_name`], skipped for adapters,
@@ -213,8 +221,7 @@ impl Lens {
     fn guess_parameters(&mut self) {
         let (mut minf, mut maxf, mut mina, mut maxa) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
         if self.min_aperture == 0.0 || self.min_focal_mm == 0.0 {
-            let excluded = ["adapter", "reducer", "booster", "extender", "converter"].iter().any(|w| self.model.contains(w));
-            if !excluded {
+            if !names_an_accessory(&self.model) {
                 if let Some((a, b, c)) = parse_lens_name(&self.model) {
                     minf = a.unwrap_or(minf);
                     maxf = b.unwrap_or(maxf);
@@ -442,11 +449,16 @@ impl Database {
     /// the lens must fit the camera's mount (+10) or a compatible mount (+9), have been
     /// calibrated on a crop factor no larger than 1/0.96 of the camera's (closer crop factors
     /// score more), agree within 1 % with the focal range and smallest f-number written in
-    /// `model` (+10 each), and contain every word of `model` (+40 % of the fuzzy score).
+    /// `model` (+10 each; not parsed from an adapter's, extender's or converter's name, as
+    /// lensfun's `GuessParameters`), and contain every word of `model` (+40 % of the fuzzy
+    /// score).
     pub fn find_lenses(&self, model: &str, camera: Option<&Camera>) -> Vec<(&Lens, i32)> {
         let pattern_words = fuzzy_words(model);
         let (mut pminf, mut pmaxf, mut pmina) = (0.0, 0.0, 0.0);
-        if let Some((a, b, c)) = parse_lens_name(model) {
+        // lensfun's `FindLenses` guesses the pattern's parameters with `GuessParameters` too,
+        // so an accessory's name (`… + EF 1.4x extender III`) constrains nothing.
+        let parsed = if names_an_accessory(model) { None } else { parse_lens_name(model) };
+        if let Some((a, b, c)) = parsed {
             pminf = a.unwrap_or(0.0);
             pmaxf = b.unwrap_or(0.0);
             pmina = c.unwrap_or(0.0);

@@ -128,7 +128,7 @@ pub struct Vignetting {
 
 impl Vignetting {
     /// The pa model's factor at pixel (x, y) (luxcheck pixel coordinates) of a `width × height`
-    /// image of crop factor `camera_crop`: `1 + k1 r² + k2 r⁴ + k3 r⁶`, the ratio of the
+    /// image of crop factor `camera_crop`: `max(0, 1 + k1 r² + k2 r⁴ + k3 r⁶)`, the ratio of the
     /// vignetted to the unvignetted signal (lensfun `LF_VIGNETTING_MODEL_PA`, Pablo d'Angelo's
     /// model; lensfun's `ModifyColor_Vignetting_PA` multiplies by it to add vignetting and
     /// divides to remove it). r is lensfun's vignetting radius, 1 at the corner of the
@@ -146,7 +146,10 @@ impl Vignetting {
         let a = self.calibration.aspect_ratio;
         let r2 = (xn * xn + yn * yn) / (a * a + 1.0);
         let [k1, k2, k3] = self.k;
-        1.0 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
+        // lensfun clamps a multiplied pixel at 0 (0.3.4 `mod-color.cpp`, `apply_multiplier`'s
+        // `clampd`): a polynomial extrapolated past the calibration sensor's corner that goes
+        // negative gives no light, not negative light.
+        (1.0 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2).max(0.0)
     }
 
     /// [`Self::factor`] at every pixel centre, shape (height, width).
