@@ -44,7 +44,7 @@ fn default_dataset_verdicts_flags_and_ratios_match_the_injected_truth() {
     // Two captures fail their tier on purpose (bias, clipped sun): exit 1, no errors.
     assert_eq!(code, 1, "{stderr}");
     assert_eq!(s["counts"]["error"], 0);
-    assert_eq!(s["counts"]["captures"], 10);
+    assert_eq!(s["counts"]["captures"], 11);
 
     // The Mitsuba render capture (issue 14): each frame's lagarde2016 ratio (colour-hdri's
     // calibration, the one Mitsuba's envmap was calibrated with) within 0.5 % of the value
