@@ -368,6 +368,10 @@ def render_view(pano: np.ndarray, frame: dict, w: int, h: int, n: int = SUPERSAM
 
 # ----------------------------------------------------------------------------- photometry
 
+# The plain render, so check_capture can tell when a self-test has swapped in a faulted one.
+_PLAIN_RENDER_VIEW = render_view
+
+
 def ev_exact(lum: np.ndarray) -> float:
     """Upper-hemisphere illuminance by exact row bands (design.md, method `exact`)."""
     h, w = lum.shape
@@ -550,6 +554,14 @@ def check_capture(cap: dict, manifest: Path, methods: list[str]) -> dict:
     declared = json.loads(truth_path.read_text()) if truth_path.is_file() else None
     if declared is not None and declared.get("id") != cid:
         declared = None
+    if declared is not None and "lens_profile" in declared and render_view is _PLAIN_RENDER_VIEW:
+        # A frame made through a real lens's lensfun profile: the expected frame is the ideal
+        # view warped and vignetted by lensfun's C library (crosscheck_lensfun.py), not luxcheck.
+        try:
+            import crosscheck_lensfun
+        except (ImportError, SystemExit) as exc:
+            return {(cid, None, m): {"error": f"{manifest}: its lens profile needs lensfunpy ({exc})"} for m in methods}
+        return crosscheck_lensfun.profiled_check(sys.modules[__name__], cap, manifest, methods)
     try:
         cs = colourspace(cap.get("colourspace", "sRGB"))
         wts = luminance_weights(cs)

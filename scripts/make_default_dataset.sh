@@ -52,4 +52,7 @@ du -sh "$OUT"
 # code: scripts/crosscheck_harness.py (colour-hdri + rawpy + its own numpy reprojection)
 # writes truth_crosscheck.json beside each manifest (and checks luxcheck's rows against it).
 VENV="${LUXCHECK_VENV:-scripts/.venv}"
+# A capture through a real lens (issue 25): synth's ideal frames, distorted and vignetted by the
+# lens's lensfun profile in lensfun's own C library (not luxcheck), with the lens's EXIF model.
+"$VENV/bin/python" scripts/crosscheck_lensfun.py --luxcheck "$LUX" --make-default-capture "$OUT/lensfun-nikon-dx-18-55"
 "$VENV/bin/python" scripts/crosscheck_harness.py --luxcheck "$LUX" --write-truth --no-selftest "$OUT"
