@@ -83,9 +83,9 @@ check "memory budget" 2 "needs an estimated" "$out" "$out/results.csv" $code
 grep -q "needs an estimated .* more than the run's budget of 48 MiB (--max-memory" "$out/results.csv" || fail "memory budget: no error row naming the estimate and the budget: $(head -c 400 "$out/results.csv")"
 resume "memory budget 48M below every capture's estimate" "$out" "$(grep -o -m1 'needs an estimated[^,]*' "$out/results.csv")" $code
 
-# ---- ulimit -v on a large capture (a 4096x2048 HDRI, one 3000x2000 frame) ----
+# ---- ulimit -v on a large capture (a 2048x1024 HDRI, one 3000x2000 DNG frame) ----
 big="$WORK/big-capture"
-"$BIN" synth --scene cie-clear --height 2048 --view 0,10,0 --frame-size 3000,2000 -o "$big" --quiet > /dev/null
+"$BIN" synth --scene cie-clear --height 1024 --view 0,10,0 --frame-size 3000,2000 -o "$big" --quiet > /dev/null
 "$BIN" run "${FLAGS[@]}" "$big/capture.toml" -o "$WORK/big-ref" > /dev/null 2>&1; BIG_EXIT=$?
 out="$WORK/big"
 ( ulimit -v 400000; exec "$BIN" run "${FLAGS[@]}" "$big/capture.toml" -o "$out" ) > "$WORK/out" 2> "$WORK/err"; code=$?
@@ -95,8 +95,16 @@ msg="$(grep -o -m1 'needs an estimated[^)]*)' "$out/results.csv")"
 "$BIN" run "${FLAGS[@]}" --resume "$big/capture.toml" -o "$out" > /dev/null 2> "$WORK/resume.err"; rexit=$?
 [ "$rexit" = "$BIG_EXIT" ] || fail "ulimit -v: --resume exit $rexit, expected $BIG_EXIT: $(head -c 300 "$WORK/resume.err")"
 if "$BIN" compare "$WORK/big-ref" "$out" --tolerance 0 --abs-tolerance 0 > "$WORK/compare.out" 2>&1; then r="equal (compare --tolerance 0: exit 0)"; else r="DIFFERS"; fail "ulimit -v: --resume differs: $(head -c 400 "$WORK/compare.out")"; fi
-echo "| ulimit -v 400000 on a 4096×2048 + 3000×2000 capture | $code | $(echo "$msg" | head -c 160 | tr '|' '/') | $r |" >> "$TABLE"
+echo "| ulimit -v 400000 on a 2048×1024 + 3000×2000 capture | $code | $(echo "$msg" | head -c 160 | tr '|' '/') | $r |" >> "$TABLE"
 echo "== ulimit -v: exit $code; resume: $r"
+# ... and under a limit it fits in, the same capture is checked, with the uninterrupted result.
+out="$WORK/big-fits"
+( ulimit -v 1500000; exec "$BIN" run "${FLAGS[@]}" "$big/capture.toml" -o "$out" ) > /dev/null 2> "$WORK/err"; code=$?
+grep -q -E "panicked|stack backtrace|memory allocation" "$WORK/err" && fail "ulimit -v 1500000: $(head -c 300 "$WORK/err")"
+[ "$code" = "$BIG_EXIT" ] || fail "ulimit -v 1500000: exit $code, expected $BIG_EXIT: $(head -c 300 "$WORK/err")"
+if "$BIN" compare "$WORK/big-ref" "$out" --tolerance 0 --abs-tolerance 0 > "$WORK/compare.out" 2>&1; then r="equal (compare --tolerance 0: exit 0)"; else r="DIFFERS"; fail "ulimit -v 1500000: differs from the run without a limit: $(head -c 400 "$WORK/compare.out")"; fi
+echo "| ulimit -v 1500000 on the same capture (fits) | $code | (checked normally) | $r (no --resume needed) |" >> "$TABLE"
+echo "== ulimit -v 1500000: exit $code; $r"
 
 if [ "$(id -u)" != 0 ]; then
   if [ "${CI:-}" = "true" ]; then echo "FAILED: CI=true but not root: the tmpfs fault cases cannot run"; exit 1; fi
