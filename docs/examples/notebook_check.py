@@ -28,6 +28,8 @@ import numpy as np
 warnings.filterwarnings("ignore", module="colour")
 
 import colour_hdri  # noqa: E402
+# Not re-exported at colour-hdri's top level (0.2.6): its module's name.
+from colour_hdri.calibration.absolute_luminance import upper_hemisphere_illuminance_Lagarde2016  # noqa: E402
 
 import luxcheck  # noqa: E402
 
@@ -47,7 +49,7 @@ def main() -> int:
 
     # 2. E_v: luxcheck's methods beside colour-hdri's (1e-9 relative: the same quadrature).
     ours = luxcheck.upper_hemisphere_illuminance(rgb, method="lagarde2016")
-    theirs = float(colour_hdri.upper_hemisphere_illuminance_Lagarde2016(rgb))
+    theirs = float(upper_hemisphere_illuminance_Lagarde2016(rgb))
     exact = luxcheck.upper_hemisphere_illuminance(rgb, method="exact")
     print(f"E_v lagarde2016: luxcheck {ours:.12g}, colour-hdri {theirs:.12g} (rel. diff {abs(ours / theirs - 1):.1e})")
     print(f"E_v exact:       {exact:.12g} (lagarde2016 is {100 * (ours / exact - 1):+.3f} %: its ~1/h bias)")
