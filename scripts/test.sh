@@ -89,7 +89,9 @@ for script in scripts/crosscheck_*.py; do
 done
 # The Python package, installed as a new user would (`pip install ./python`: maturin compiles
 # the extension). CARGO_TARGET_DIR points the build at this checkout's target/ so the crates
-# compiled above are reused instead of built a second time.
+# compiled above are reused where their features agree; ~30 crates whose features the
+# extension changes (syn for pyo3's macros, then serde and what uses it) and luxcheck itself are
+# compiled again (13 CPU-minutes on the 2-core project machine, 2026-12-17).
 echo "== pip install ./python"
 if CARGO_TARGET_DIR="$(pwd)/target" "$VENV/bin/pip" install --quiet --disable-pip-version-check ./python; then
   echo "== pytest python/tests"
