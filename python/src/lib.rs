@@ -980,15 +980,29 @@ fn check(
     Ok(results)
 }
 
-/// A run to compare: a Results, a run folder or a summary.json path.
-fn summary_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, name: &str) -> PyResult<RunSummary> {
-    if let Ok(r) = obj.cast::<Results>() {
-        return Ok(r.get().summary.clone());
+/// A run to compare, taken while the GIL is held: a Results' summary (cloned) or the path of
+/// a run folder or summary.json (read later, with the GIL released).
+enum RunArg {
+    Summary(RunSummary),
+    Path(PathBuf),
+}
+
+impl RunArg {
+    fn from_python(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Self> {
+        if let Ok(r) = obj.cast::<Results>() {
+            return Ok(RunArg::Summary(r.get().summary.clone()));
+        }
+        obj.extract()
+            .map(RunArg::Path)
+            .map_err(|_| bad_argument(name, "expected a luxcheck.Results, a run folder or a summary.json path"))
     }
-    let path: PathBuf = obj
-        .extract()
-        .map_err(|_| bad_argument(name, "expected a luxcheck.Results, a run folder or a summary.json path"))?;
-    detached(py, move || RunSummary::read(&path).map_err(Failure::from_error))
+
+    fn load(self) -> Result<RunSummary, Failure> {
+        match self {
+            RunArg::Summary(s) => Ok(s),
+            RunArg::Path(p) => RunSummary::read(&p).map_err(Failure::from_error),
+        }
+    }
 }
 
 /// The regression gate of `luxcheck compare BASELINE CURRENT`: the result rows of two runs
@@ -1010,10 +1024,10 @@ fn compare<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let tol = Tolerances { relative: tolerance, absolute: abs_tolerance };
     tol.validate().map_err(|e| PyValueError::new_err(e.replace("--abs-tolerance", "abs_tolerance").replace("--tolerance", "tolerance")))?;
-    let base = summary_arg(py, baseline, "baseline")?;
-    let cur = summary_arg(py, current, "current")?;
-    let regression = detached(py, move || Ok(compare_runs(&base, &cur, tol)))?;
-    to_python(py, &regression.changes)
+    let (base, cur) = (RunArg::from_python(baseline, "baseline")?, RunArg::from_python(current, "current")?);
+    // Reading, comparing and freeing both summaries all happen with the GIL released.
+    let changes = detached(py, move || Ok(compare_runs(&base.load()?, &cur.load()?, tol).changes))?;
+    to_python(py, &changes)
 }
 
 /// Panics inside the machinery every binding calls through, so that the tests can show a

@@ -2,11 +2,18 @@
 
 Two luxcheck calls in two threads (test_two_luxcheck_calls_run_concurrently): luxcheck.compare
 of two large summary.json files, whose work (reading and parsing both files, matching and
-comparing every row) is sequential Rust with the GIL released. With the GIL released the two
-calls overlap on the 2 cores, wall ≈ one call; with it held, wall ≈ 2 × one call. Assertion:
-two concurrent calls < 1.6 × one call, one and two calls measured in the same test (best of 3
-each). The machine is shared with other agents' builds, so a failed measurement is retried up
-to 3 times before the test fails (each attempt's figures are in the failure message).
+comparing every row, freeing them) is sequential Rust with the GIL released. Both threads start
+together. With the GIL held the calls run one after the other: the first finishes at about
+half the time the second does. With it released they run at once and finish together, whether
+the process gets two cores (wall ≈ one call) or shares one (wall ≈ two calls, interleaved).
+Assertion: first finish / last finish > 0.75 (best of 3 runs), retried up to 3 times before
+failing; each attempt's figures are in the message.
+
+Why not "wall < 1.6 × one call": this machine is shared, and Linux's autogroup scheduling
+(/proc/sys/kernel/sched_autogroup_enabled = 1) gives each session a share of the CPUs, not each
+thread. With other agents' builds running, this process's two threads share one session's
+share, so two concurrent calls take ≈ 2 × one call even with the GIL released (measured
+2026-12-17 at load 6: 1.85–2.04×, first/last finish ≈ 1). The wall ratio is printed.
 
 A luxcheck call beside Python code (test_python_code_runs_while_a_luxcheck_call_computes):
 
@@ -17,13 +24,13 @@ or not the GIL is released: both cores are busy either way. What the GIL decides
 RAYON_NUM_THREADS=1 (the library on one core), a luxcheck call of ≥ 0.3 s in one thread and a
 pure-Python loop of the same length in another:
 
-* GIL released: they overlap, wall ≈ max(call, loop);
-* GIL held: the loop waits for the call, wall ≈ call + loop ≈ 2 × max.
+* GIL released: they run at once and finish together (first finish / last finish ≈ 1), in
+  ≈ max(call, loop) with two free cores, interleaved in ≈ call + loop on a shared one;
+* GIL held: the loop waits for the call, first finish / last finish ≈ 1/2.
 
-Assertion: wall < 1.6 × max(call, loop), each time the best of 3 (other processes share the
-machine; the best run is the least disturbed one), the whole measurement retried up to 3
-times. scripts/bench_python.py also measures two E_v calls in two threads with the default
-thread pool.
+Assertion: first finish / last finish > 0.75 (best of 3 runs; not a wall-time ratio, for the
+autogroup reason above), the whole measurement retried up to 3 times. scripts/bench_python.py
+also measures two E_v calls in two threads with the default thread pool.
 """
 
 from __future__ import annotations
@@ -75,12 +82,18 @@ SCRIPT = textwrap.dedent(
     t_loop = best(loop)
 
     def both():
-        threads = [threading.Thread(target=call), threading.Thread(target=loop)]
+        start = threading.Barrier(3)
+        ends = []
+        def run(f):
+            start.wait(); f(); ends.append(time.perf_counter())
+        threads = [threading.Thread(target=run, args=(call,)), threading.Thread(target=run, args=(loop,))]
         for t in threads: t.start()
+        start.wait(); t0 = time.perf_counter()
         for t in threads: t.join()
+        return max(ends) - t0, (min(ends) - t0) / (max(ends) - t0)
 
-    t_both = best(both)
-    print(json.dumps(dict(height=h, call=t_call, loop=t_loop, both=t_both)))
+    runs = [both() for _ in range(3)]
+    print(json.dumps(dict(height=h, call=t_call, loop=t_loop, both=min(r[0] for r in runs), first_over_last=max(r[1] for r in runs))))
     """
 )
 
@@ -93,7 +106,7 @@ def test_python_code_runs_while_a_luxcheck_call_computes():
         t = json.loads(out.stdout)
         assert t["call"] >= 0.3 or t["height"] >= 8192, t
         attempts.append(t)
-        if t["both"] < 1.6 * max(t["call"], t["loop"]):
+        if t["first_over_last"] > 0.75:
             return
     raise AssertionError(f"call and Python loop did not overlap in 3 attempts: {attempts}")
 
@@ -130,19 +143,34 @@ def test_two_luxcheck_calls_run_concurrently(tmp_path):
             break
         copies *= 2
 
-    def two():
-        threads = [threading.Thread(target=call) for _ in range(2)]
+    def two() -> tuple[float, float]:
+        """Wall time of two concurrent calls, and when the first one finished over when the
+        second did (both timed from a common start)."""
+        start = threading.Barrier(3)
+        ends = []
+
+        def worker():
+            start.wait()
+            call()
+            ends.append(time.perf_counter())
+
+        threads = [threading.Thread(target=worker) for _ in range(2)]
         for t in threads:
             t.start()
+        start.wait()
+        t0 = time.perf_counter()
         for t in threads:
             t.join()
+        return max(ends) - t0, (min(ends) - t0) / (max(ends) - t0)
 
     attempts = []
     for _ in range(3):
-        one, both = best_of(3, call), best_of(3, two)
-        attempts.append(dict(one=round(one, 3), two=round(both, 3), ratio=round(both / one, 2)))
-        if both < 1.6 * one:
+        one = best_of(3, call)
+        runs = [two() for _ in range(3)]
+        both, overlap = min(r[0] for r in runs), max(r[1] for r in runs)
+        attempts.append(dict(one=round(one, 3), two=round(both, 3), ratio=round(both / one, 2), first_over_last=round(overlap, 2)))
+        if overlap > 0.75:
             print(f"compare() of {2 * copies} rows: {attempts}")
             break
     else:
-        raise AssertionError(f"two concurrent compare() calls took ≥ 1.6 × one call in 3 attempts: {attempts} (rows: {2 * copies})")
+        raise AssertionError(f"two compare() calls did not overlap in 3 attempts: {attempts} (rows: {2 * copies})")
