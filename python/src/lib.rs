@@ -959,7 +959,7 @@ fn check(
             None => Some(tempfile::Builder::new().prefix("luxcheck-check-").tempdir().map_err(Failure::from_error)?),
         };
         let folder = out.or_else(|| temp.as_ref().map(|t| t.path().to_path_buf())).unwrap_or_default();
-        let request = RunRequest { inputs, output: folder, parameters, shard: None, resume: false, junit: None, quiet: true };
+        let request = RunRequest { inputs, output: folder, parameters, shard: None, resume: false, junit: None, quiet: true, max_memory: None };
         let _signals = SignalDispositions::save();
         // luxcheck::run's own errors are messages about what it was given (no manifests in a
         // folder, an output folder holding another run's journal): bad input, ValueError.
