@@ -95,6 +95,13 @@ def r4(v):
     return "—" if v is None else f"{v:.4f}"
 
 
+def shown_ratio(row):
+    """The clipped ratio as the reports must show it: `≥ 1.6751` / `≤ …` when summary.json says
+    it is only a bound (`clipped_ratio_bound`), the bare value otherwise."""
+    sign = {"lower": "≥ ", "upper": "≤ "}.get(row.get("clipped_ratio_bound") or "", "")
+    return sign + r4(row.get("clipped_ratio"))
+
+
 class Checks:
     def __init__(self):
         self.results = []
@@ -147,7 +154,7 @@ def check_junit(c, path, summary):
                 bad.append(f"{row['capture_id']} {label(row)}: expected a failure, got {kinds}")
                 continue
             msg = case.result[0].message or ""
-            want = [f"tier {row['tier']} (required {required})", f"ratio {r4(row['clipped_ratio'])}",
+            want = [f"tier {row['tier']} (required {required})", f"ratio {shown_ratio(row)}",
                     f"95 % CI {r4(row['ci_low'])}–{r4(row['ci_high'])}"]
             want += [f["kind"] for f in row["flags"]]
             ex = row.get("explain") or {}
@@ -218,8 +225,8 @@ def check_markdown(c, path, summary):
     for cells, (_, cid, worst, not_passing, n) in zip(body, expected):
         if cells[1] != worst["verdict"]:
             bad.append(f"{cid}: verdict {cells[1]!r} vs {worst['verdict']!r}")
-        if not cells[2].startswith(r4(worst.get("clipped_ratio"))):
-            bad.append(f"{cid}: worst ratio {cells[2]!r} vs {r4(worst.get('clipped_ratio'))}")
+        if not cells[2].startswith(shown_ratio(worst)):
+            bad.append(f"{cid}: worst ratio {cells[2]!r} vs {shown_ratio(worst)}")
         if cells[5] != f"{not_passing}/{n}":
             bad.append(f"{cid}: rows not passing {cells[5]!r} vs {not_passing}/{n}")
         if not cells[6].strip():

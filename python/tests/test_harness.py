@@ -35,6 +35,19 @@ def luxcheck_binary() -> Path:
     return require(path, "the luxcheck binary: cargo test --release --no-run")
 
 
+def dataset_counts() -> tuple[int, int]:
+    """(captures, rows) of the bundled dataset, read from its manifests: a row per frame and
+    each of the two default methods."""
+    manifests = sorted(DATASET.glob("*/capture.toml"))
+    try:
+        import tomllib  # CPython >= 3.11
+    except ImportError:  # the manifests write one [[capture.frames]] table per frame
+        frames = sum(m.read_text(encoding="utf-8").count("[[capture.frames]]") for m in manifests)
+    else:
+        frames = sum(len(tomllib.loads(m.read_text(encoding="utf-8"))["capture"]["frames"]) for m in manifests)
+    return len(manifests), 2 * frames
+
+
 def typed(text: str, like):
     """A results.csv cell as the type the Python row holds (the CSV writes None as "")."""
     if text == "":
@@ -80,7 +93,7 @@ def test_check_written_with_write_report_equals_the_clis_run_under_compare_toler
     verdict = json.loads(proc.stdout)
     assert proc.returncode == 0, verdict["changes"]
     assert verdict["changes"] == [] and verdict["parameters_differ"] == []
-    assert verdict["rows_matched"] == len(py_results.rows) == 40
+    assert verdict["rows_matched"] == len(py_results.rows) == dataset_counts()[1]
 
 
 def test_check_rows_are_the_clis_results_csv_cell_for_cell(cli_run, py_results):
@@ -115,7 +128,7 @@ def test_results_to_pandas_has_the_csv_columns(py_results):
     pd = pytest.importorskip("pandas") if os.environ.get("CI") != "true" else __import__("pandas")
     df = py_results.to_pandas()
     assert list(df.columns) == py_results.columns
-    assert len(df) == len(py_results) == 40
+    assert len(df) == len(py_results) == dataset_counts()[1]
     assert df["clipped_ratio"].dtype.kind == "f"
     assert df["frame"].dtype.kind == "i"
     assert sorted(df["capture_id"].unique()) == sorted({r["capture_id"] for r in py_results.rows})
@@ -125,7 +138,8 @@ def test_results_to_pandas_has_the_csv_columns(py_results):
 def test_results_status_and_repr(py_results):
     # Several default captures are built to fail their tier (bias-1.14, sun-clipped, vignetting-cos4).
     assert py_results.status == "failed"
-    assert repr(py_results) == "<luxcheck.Results: 40 rows, 10 captures, failed>"
+    captures, rows = dataset_counts()
+    assert repr(py_results) == f"<luxcheck.Results: {rows} rows, {captures} captures, failed>"
     assert py_results.output is None
 
 
