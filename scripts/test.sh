@@ -88,7 +88,11 @@ done
 # extension changes (syn for pyo3's macros, then serde and what uses it) and luxcheck itself are
 # compiled again (13 CPU-minutes on the 2-core project machine, 2026-12-17).
 echo "== pip install ./python"
-if CARGO_TARGET_DIR="$(pwd)/target" "$VENV/bin/pip" install --quiet --disable-pip-version-check ./python; then
+# --force-reinstall: a venv kept from an earlier run otherwise keeps its installed extension
+# when the version number is unchanged (seen 2026-12-17: pytest ran against a stale .so).
+# --no-deps: numpy is pinned by requirements.txt above.
+if CARGO_TARGET_DIR="$(pwd)/target" "$VENV/bin/pip" install --quiet --disable-pip-version-check \
+    --force-reinstall --no-deps ./python; then
   echo "== pytest python/tests"
   if ! "$VENV/bin/python" -m pytest -q python/tests; then
     echo "FAILED: pytest python/tests"
