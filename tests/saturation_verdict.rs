@@ -63,14 +63,20 @@ fn the_saturated_bias_capture_fails_tier_b_with_saturation_masks_error() {
             assert!((num(r, key) - num(t, key)).abs() < 0.01, "frame {frame} {key}: {} vs {}", r[key], t[key]);
         }
         assert!(num(r, "frac_sat_pred") > 0.4);
-        // The unclipped scale is the injected 1.14 within 0.5 % (noise of the tile fit), and its
-        // 95 % CI covers it.
+        // The unclipped scale (the tile median, as under --no-explain below) is the injected 1.14
+        // within 0.5 % (noise of the tile ratios; measured 1.13968 / 1.13972, −0.03 %), inside
+        // its own 95 % CI. The CI is a tile-bootstrap sampling interval (half-width ≈ 1e-4 here)
+        // and does not cover the injected 1.14: the −0.03 % is the frame's own systematic
+        // offset (DN quantisation and the superpixel's sites), the same that the unsaturated
+        // bias-1.14 capture's clipped ratio shows (1.1398), not sampling error. M0's wider SE
+        // covered it until issue 23 made the tile median the one estimator.
         let scale = num(r, "scale_unclipped");
         let want = num(t, "scale_unclipped");
         assert!((want - 1.14).abs() < 1e-12);
         assert!((scale / want - 1.0).abs() < 0.005, "frame {frame}: scale_unclipped {scale}");
-        assert!(num(r, "scale_unclipped_ci_low") <= want && want <= num(r, "scale_unclipped_ci_high"), "{r}");
-        assert_eq!(r["scale_unclipped_method"], "M0");
+        let (lo, hi) = (num(r, "scale_unclipped_ci_low"), num(r, "scale_unclipped_ci_high"));
+        assert!(lo <= scale && scale <= hi && hi / lo - 1.0 < 0.005, "frame {frame}: CI {lo}–{hi} around {scale}");
+        assert_eq!(r["scale_unclipped_method"], "tile_median");
         assert_eq!(r["tier"], "C");
         assert_eq!(r["verdict"], "fail");
         let f = flags(r);

@@ -7,16 +7,15 @@
 //! (issue #16: a 14 % bias with 44 % of the pixels saturated read 1.073, tier B, pass).
 //!
 //! **The unclipped scale** (`scale_unclipped` with a 95 % CI) is pred/raw over the pixels
-//! unsaturated in both frames only:
-//! * when the explanation stage ran: the estimate of its scale-only model M0
-//!   ([`crate::explain`]: a Huber fit of ln(raw/pred) over 12-px tiles × channels of pixels
-//!   with no channel saturated in either frame), CI `est · exp(±1.96 · SE/est)` from its
-//!   standard error (which includes the design effect of correlated tiles);
-//! * otherwise (`--no-explain`, or too few tiles for the model fit): a robust ratio, the
-//!   median of the tiles' `Σ pred / Σ raw` over those pixels, each tile weighted by its pixel
-//!   count, with a percentile 95 % CI from a seeded bootstrap over the tiles (Efron &
-//!   Tibshirani 1993 §13; Künsch 1989 block bootstrap), the same tiles and seed as the
-//!   clipped ratio's CI ([`super::CompareOptions`]).
+//! unsaturated in both frames only: a robust ratio, the median of the tiles' `Σ pred / Σ raw`
+//! over those pixels, each tile weighted by its pixel count, with a percentile 95 % CI from a
+//! seeded bootstrap over the tiles (Efron & Tibshirani 1993 §13; Künsch 1989 block bootstrap),
+//! the same tiles and seed as the clipped ratio's CI ([`super::CompareOptions`]). It is one
+//! estimator whatever else runs (issue #23 item 5): until then the explanation stage's M0 took
+//! its place when it ran, so `--no-explain` moved a verdict input by up to 3.8 %
+//! (vignetting-cos4 frame 0: M0 1.5683, tile median 1.5105). M0 is a model of the explanation,
+//! fitted per channel with a Huber loss and reported there (`explain.m0_pred_over_raw`); the
+//! verdict does not depend on whether the explanation ran.
 //!
 //! **The rule** ([`assess`]): the tier is the worse of the clipped ratio's tier and the
 //! unclipped scale's tier ([`Tier::of_ratio`] of each). With fewer than
@@ -48,15 +47,10 @@ use super::{CompareOptions, Flag, FlagKind, Metrics, Tier};
 /// Below it the frame is all but saturated and the verdict is `inconclusive`.
 pub const MIN_UNCLIPPED_PIXELS: usize = 256;
 
-/// z of a two-sided 95 % normal interval.
-const Z95: f64 = 1.959963984540054;
-
-/// How the unclipped scale was estimated.
+/// How the unclipped scale was estimated (written to `scale_unclipped_method`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum UnclippedMethod {
-    /// The explanation stage's scale-only model M0 (estimate ± SE).
-    M0,
     /// Pixel-weighted median of tile ratios, tile-bootstrap CI.
     TileMedian,
 }
@@ -65,7 +59,6 @@ impl UnclippedMethod {
     /// Name as written in outputs.
     pub fn name(self) -> &'static str {
         match self {
-            Self::M0 => "M0",
             Self::TileMedian => "tile_median",
         }
     }
@@ -127,23 +120,9 @@ impl UnclippedEvidence {
     }
 }
 
-/// The unclipped scale from an M0 estimate of pred/raw and its standard error.
-///
-/// ```
-/// use luxcheck::compare::unclipped::m0_scale;
-/// let s = m0_scale(1.14, 0.01);
-/// assert!((s.ci_low - 1.14 * (-1.96f64 * 0.01 / 1.14).exp()).abs() < 1e-4);
-/// ```
-pub fn m0_scale(estimate: f64, se: f64) -> UnclippedScale {
-    let half = if estimate > 0.0 && se.is_finite() { Z95 * se / estimate } else { f64::NAN };
-    UnclippedScale { estimate, ci_low: estimate * (-half).exp(), ci_high: estimate * half.exp(), method: UnclippedMethod::M0 }
-}
-
-/// The unclipped scale of one frame (see the module doc). `m0` is the explanation stage's M0
-/// estimate of pred/raw and its SE, when it ran and could fit; the arrays are those of
-/// [`super::compare_frames`].
+/// The unclipped scale of one frame and the pixel counts (see the module doc); the arrays are
+/// those of [`super::compare_frames`].
 pub fn unclipped_scale(
-    m0: Option<(f64, f64)>,
     pred: ArrayView2<'_, f64>,
     raw: ArrayView2<'_, f64>,
     valid: ArrayView2<'_, bool>,
@@ -183,13 +162,8 @@ pub fn unclipped_scale(
     if n_unclipped < MIN_UNCLIPPED_PIXELS {
         return evidence;
     }
-    evidence.scale = match m0.filter(|(e, se)| e.is_finite() && *e > 0.0 && se.is_finite() && *se >= 0.0) {
-        Some((estimate, se)) => Some(m0_scale(estimate, se)),
-        None => {
-            let used: Vec<(f64, f64)> = tiles.iter().filter(|t| t.2 > 0).map(|&(p, r, n)| ((p / r).ln(), n as f64)).collect();
-            tile_median_scale(&used, options)
-        }
-    };
+    let used: Vec<(f64, f64)> = tiles.iter().filter(|t| t.2 > 0).map(|&(p, r, n)| ((p / r).ln(), n as f64)).collect();
+    evidence.scale = tile_median_scale(&used, options);
     evidence
 }
 
@@ -373,7 +347,7 @@ mod tests {
         let n_sat = (40 * 96) as f64;
         assert!((m.clipped_ratio - (n_sat + 1.14 * s) / (n_sat + s)).abs() < 1e-12);
         assert_eq!(Tier::of_ratio(m.clipped_ratio), Tier::A);
-        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert_eq!(u.n_unclipped, 24 * 96);
         let scale = u.scale.unwrap();
         assert_eq!(scale.method, UnclippedMethod::TileMedian);
@@ -388,24 +362,13 @@ mod tests {
     }
 
     #[test]
-    fn the_m0_estimate_is_used_when_given_with_a_normal_ci() {
-        let (pred, raw) = half_saturated(40);
-        let (_, valid, ps, rs) = metrics_of(&pred, &raw);
-        let u = unclipped_scale(Some((1.15, 0.005)), pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
-        let s = u.scale.unwrap();
-        assert_eq!(s.method, UnclippedMethod::M0);
-        // CI = 1.15 · exp(±1.96 · 0.005 / 1.15): the delta-method interval on the log scale.
-        assert!((s.ci_low - 1.15 * (-Z95 * 0.005 / 1.15f64).exp()).abs() < 1e-12 && (s.ci_high - 1.15 * (Z95 * 0.005 / 1.15f64).exp()).abs() < 1e-12);
-    }
-
-    #[test]
     fn nothing_unclipped_is_inconclusive_unless_the_clipped_ratio_already_fails() {
         // Both frames saturated everywhere: the clipped ratio is exactly 1 (tier A) and says
         // nothing; the row is inconclusive, with the flag.
         let all = Array2::from_elem((32, 32), 1.0);
         let (m, valid, ps, rs) = metrics_of(&all, &all);
         assert_eq!(m.clipped_ratio, 1.0);
-        let u = unclipped_scale(Some((1.0, 0.001)), all.view(), all.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(all.view(), all.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert_eq!((u.scale, u.n_unclipped), (None, 0));
         let a = assess(&m, &u);
         assert_eq!(a.tier, Tier::Inconclusive);
@@ -414,7 +377,7 @@ mod tests {
         // a lower bound of the true ratio, so the row fails and no flag is needed.
         let half = Array2::from_elem((32, 32), 0.5);
         let (m, valid, ps, rs) = metrics_of(&all, &half);
-        let u = unclipped_scale(None, all.view(), half.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(all.view(), half.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         let a = assess(&m, &u);
         assert_eq!((a.tier, a.flag), (Tier::Fail, None));
         // A few unclipped pixels (fewer than MIN_UNCLIPPED_PIXELS) are not enough either.
@@ -423,7 +386,7 @@ mod tests {
             few[(0, x)] = 0.5;
         }
         let (m, valid, ps, rs) = metrics_of(&few, &few);
-        let u = unclipped_scale(None, few.view(), few.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(few.view(), few.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert_eq!((u.scale, u.n_unclipped), (None, 10));
         assert_eq!(assess(&m, &u).tier, Tier::Inconclusive);
     }
@@ -434,7 +397,7 @@ mod tests {
         let raw = Array2::from_shape_fn((48, 48), |(y, x)| 0.1 + 0.005 * (x + y) as f64);
         let pred = raw.mapv(|v| 1.03 * v);
         let (m, valid, ps, rs) = metrics_of(&pred, &raw);
-        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert!((u.scale.unwrap().estimate - 1.03).abs() < 1e-12);
         let a = assess(&m, &u);
         assert_eq!((a.tier, a.flag), (Tier::A, None));
@@ -447,7 +410,7 @@ mod tests {
         let raw = Array2::from_elem((96, 96), 0.3);
         let pred = Array2::from_shape_fn((96, 96), |(y, x)| if y < 48 && x < 48 { 0.6 } else { 0.33 });
         let (_, valid, ps, rs) = metrics_of(&pred, &raw);
-        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert!((u.scale.unwrap().estimate - 1.1).abs() < 1e-12, "{u:?}");
     }
 
@@ -462,7 +425,7 @@ mod tests {
         let (m, valid, ps, rs) = metrics_of(&pred, &raw);
         assert_eq!((m.frac_sat_pred, m.frac_sat_raw), (0.0, 0.0));
         assert!((m.clipped_ratio - 1.0).abs() < 1e-12, "{}", m.clipped_ratio);
-        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert!((u.scale.unwrap().estimate - 1.2).abs() < 1e-12, "{u:?}");
         assert_eq!((u.n_saturated, u.n_dark, u.n_unclipped, u.n_pixels), (0, 0, 6400, 6400));
         let a = assess(&m, &u);
@@ -471,9 +434,6 @@ mod tests {
         assert_eq!(f.kind, FlagKind::ScaleDisagrees);
         assert!(f.evidence.contains("not because of saturation") && f.evidence.contains("0 saturated in either frame"), "{}", f.evidence);
         assert!(!f.evidence.contains("ND filter") && !f.evidence.contains("exposure or"), "no exposure advice: {}", f.evidence);
-        // The same frame under a fixed M0 estimate (the explanation stage's) behaves the same.
-        let u = unclipped_scale(Some((1.2, 0.001)), pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
-        assert_eq!(assess(&m, &u).flag.unwrap().kind, FlagKind::ScaleDisagrees);
     }
 
     #[test]
@@ -484,7 +444,7 @@ mod tests {
         let raw = Array2::from_shape_fn((96, 80), |(y, _)| if y < 16 { 1.0 } else { 0.3 });
         let pred = Array2::from_shape_fn((96, 80), |(y, x)| if y < 16 { 1.0 } else if ((y - 16) / 16) * 5 + x / 16 < 15 { 0.36 } else { 0.21 });
         let (m, valid, ps, rs) = metrics_of(&pred, &raw);
-        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert_eq!(u.n_saturated, 16 * 80);
         assert!((u.ratio_comparable.unwrap() - 1.0).abs() < 1e-12);
         let a = assess(&m, &u);
@@ -512,7 +472,7 @@ mod tests {
         let opts = CompareOptions::default();
         assert!(1.14e-6 < opts.noise_floor, "the dark rows must be below the floor");
         let m = super::super::compare_frames(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &opts).unwrap();
-        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &opts);
+        let u = unclipped_scale(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &opts);
         let count = |f: &dyn Fn(usize, usize) -> bool| (0..h).flat_map(|y| (0..w).map(move |x| (y, x))).filter(|&(y, x)| inside(y, x) && f(y, x)).count();
         let (sat, dark) = (count(&|y, _| (40..=59).contains(&y)), count(&|y, _| (20..=29).contains(&y)));
         let n_valid = count(&|_, _| true);
@@ -532,7 +492,7 @@ mod tests {
         raw[(0, 0)] = 1.0;
         let pred = raw.clone();
         let (m, valid, ps, rs) = metrics_of(&pred, &raw);
-        let u = unclipped_scale(None, pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
+        let u = unclipped_scale(pred.view(), raw.view(), valid.view(), ps.view(), rs.view(), &CompareOptions::default());
         assert_eq!((u.scale, u.n_saturated, u.n_dark), (None, 1, 1023));
         let a = assess(&m, &u);
         assert_eq!(a.tier, Tier::Inconclusive);

@@ -241,8 +241,7 @@ fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComp
 fn assess(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, explanation: Option<&Explanation>, meter_class: Option<MeterClass>, flags: &mut Vec<Flag>, params: &RunParameters) -> Assessment {
     let raw = &inputs.loaded;
     let metrics = &comparison.metrics;
-    let m0 = explanation.and_then(|e| e.m0_scale());
-    let unclipped = compare::unclipped_scale(m0, pred.luminance.view(), raw.luminance.view(), inputs.valid.view(), pred.saturated.view(), raw.saturated.view(), &params.compare);
+    let unclipped = compare::unclipped_scale(pred.luminance.view(), raw.luminance.view(), inputs.valid.view(), pred.saturated.view(), raw.saturated.view(), &params.compare);
     let assessment = compare::assess(metrics, &unclipped);
     flags.extend(assessment.flag.clone());
     flags.extend(compare::flags::meter_precision_of(metrics.clipped_ratio, unclipped.scale.map(|s| s.estimate), meter_class));

@@ -104,7 +104,7 @@ pub struct ResultRow {
     pub scale_unclipped_ci_low: Option<f64>,
     #[serde(default, with = "crate::util::float_json::optional")]
     pub scale_unclipped_ci_high: Option<f64>,
-    /// How `scale_unclipped` was estimated: `M0` (explanation stage) or `tile_median`.
+    /// How `scale_unclipped` was estimated: `tile_median`, with or without the explanation stage.
     #[serde(default)]
     pub scale_unclipped_method: Option<String>,
     /// Accuracy tier (`A`, `B`, `C`, `inconclusive`, `fail`): the worse of the clipped ratio's
