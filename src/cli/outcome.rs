@@ -49,7 +49,7 @@ pub fn run_outcome(summary: &RunSummary, out_dir: &Path, seconds: f64) -> anyhow
             r.capture_id,
             r.frame.map(|f| f.to_string()).unwrap_or_default(),
             r.method.as_deref().unwrap_or(""),
-            f(r.clipped_ratio),
+            crate::report::format::clipped_ratio(r),
             format!("{} – {}", f(r.ci_low), f(r.ci_high)),
             f(r.scale_unclipped),
             r.tier.as_deref().unwrap_or(""),
@@ -117,4 +117,21 @@ pub fn environment_outcome(err: &anyhow::Error, fault: &crate::util::fault::EnvF
         "exit_code": EXIT_ENVIRONMENT,
     });
     Outcome { json, human: String::new(), exit_code: EXIT_ENVIRONMENT }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::results::ResultRow;
+
+    #[test]
+    fn the_table_prints_a_bounded_ratio_with_its_sign() {
+        // sun-clipped's rows: the prediction saturates everywhere, so 1.6751 is a lower bound.
+        let row = |bound: Option<&str>| ResultRow { capture_id: "c".into(), clipped_ratio: Some(1.6751), clipped_ratio_bound: bound.map(String::from), ..Default::default() };
+        let summary = RunSummary { rows: vec![row(Some("lower")), row(None)], ..Default::default() };
+        let human = run_outcome(&summary, Path::new("out"), 1.0).unwrap().human;
+        let lines: Vec<&str> = human.lines().collect();
+        assert!(lines[1].contains("≥ 1.6751"), "{}", lines[1]);
+        assert!(lines[2].contains(" 1.6751") && !lines[2].contains('≥'), "{}", lines[2]);
+    }
 }
