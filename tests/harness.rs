@@ -133,19 +133,22 @@ fn default_dataset_verdicts_flags_and_ratios_match_the_injected_truth() {
 }
 
 fn crosscheck_truth(capture: &str) -> Value {
-    let p = dataset().join(capture).join("truth_crosscheck.json");
-    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| {
-        panic!("{}: {e}. Every capture of datasets/default needs the independent truth: run `scripts/crosscheck_harness.py --write-truth --no-selftest datasets/default`", p.display())
-    });
-    serde_json::from_str(&text).unwrap()
+    common::verified_crosscheck_truth(&dataset().join(capture))
 }
 
-/// Every row of every capture (both methods, every frame) against the independent route.
+/// Every row of every capture (both methods, every frame) against the independent route, on
+/// every column its truth holds.
 ///
-/// Tolerances:
-/// * 0.3 % against the independent pipeline's ratio on the same files (the cross-check's
-///   tolerance: both read the same f32 pixels and raw samples; they differ only in how the
-///   panorama is resampled, < 0.1 % for any reasonable sampler; measured agreement ~1e-8).
+/// Tolerances, each 10× the worst disagreement measured on 2026-12-17 (44 rows; both routes
+/// read the same f32 pixels and raw samples and differ in how the panorama is resampled, 4×4
+/// bilinear supersampling in numpy against luxcheck's render):
+/// * clipped ratio: 1.7e-4 relative (measured 1.74e-5, clean-overcast frame 0 exact; ~1e-7 on
+///   most captures). Until then it was 0.3 %, 170× the disagreement.
+/// * log2 median: 3.4e-4 stops (measured 3.4e-5); log2 mean: 4.8e-3 stops (measured 4.8e-4,
+///   polyhaven-venice-sunset frame 1: the mean weighs the few sun-adjacent pixels where the two
+///   resamplers differ most).
+/// * saturated fractions: measured equal on every row; one pixel of the frame's valid pixels is
+///   allowed, as a last-bit difference in a pixel at the saturation level flips it.
 /// * 0.2 % against the analytic fault model (the ratio the faults truth.json declares imply,
 ///   noise-free, computed by the script from its own prediction) where one exists: shot and
 ///   read noise, DN quantisation and the simulated camera sampling each CFA site at its own
@@ -155,7 +158,7 @@ fn crosscheck_truth(capture: &str) -> Value {
 ///   leaves out the frame's outer border, where cos⁴θ is smallest; over the same pixels the
 ///   analytic cos⁴ model gives 1.50397 (frame 0) and 1.50191 (frame 1).
 #[test]
-fn every_default_capture_ratio_matches_the_independent_truth_within_0_3_percent() {
+fn every_default_capture_row_matches_the_independent_truth_on_every_column_it_holds() {
     let tmp = tempfile::tempdir().unwrap();
     let (code, s, stderr) = run_to(tmp.path(), &[dataset().to_str().unwrap(), "--no-explain", "--no-plots"]);
     assert_eq!(code, 1, "{stderr}");
@@ -180,8 +183,20 @@ fn every_default_capture_ratio_matches_the_independent_truth_within_0_3_percent(
                 let want = &entry["frames"][frame]["methods"][method];
                 let got = r["clipped_ratio"].as_f64().unwrap_or_else(|| panic!("{cap} {frame} {method}: no ratio: {r}"));
                 let independent = want["clipped_ratio"].as_f64().unwrap();
-                if (got / independent - 1.0).abs() > 3e-3 {
+                if (got / independent - 1.0).abs() > 1.7e-4 {
                     failures.push(format!("{cap} frame {frame} {method}: {got} vs independent {independent}"));
+                }
+                let one_pixel = 1.0 / want["n_valid"].as_f64().unwrap_or_else(|| panic!("{cap} {frame} {method}: truth has no n_valid"));
+                for (column, tolerance) in [("log2_median", 3.4e-4), ("log2_mean", 4.8e-3), ("frac_sat_pred", one_pixel), ("frac_sat_raw", one_pixel)] {
+                    let expected = want[column].as_f64();
+                    let measured = r[column].as_f64();
+                    match (expected, measured) {
+                        (Some(e), Some(m)) if (m - e).abs() <= tolerance => {}
+                        // Both undefined (no pixel unsaturated in both frames: sun-clipped's
+                        // log2), which summary.json writes as "NaN".
+                        (None, None) if r[column] == "NaN" => {}
+                        _ => failures.push(format!("{cap} frame {frame} {method} {column}: {} vs independent {} (tolerance {tolerance:e})", r[column], want[column])),
+                    }
                 }
                 if let Some(model) = want["fault_model_ratio"].as_f64() {
                     if (got / model - 1.0).abs() > 2e-3 {
@@ -319,6 +334,50 @@ fn compare_gates_regressions_and_shards_merge_into_the_full_run() {
     assert!(merged.path().join("report.html").is_file(), "{stderr}");
     let (code, stdout, _) = run_luxcheck(["compare", full.path().to_str().unwrap(), merged.path().to_str().unwrap(), "--tolerance", "0", "--abs-tolerance", "0"]);
     assert_eq!(code, 0, "{stdout}");
+}
+
+#[test]
+#[should_panic(expected = "SHA-256 differs")]
+fn a_truth_file_is_refused_for_a_frame_it_was_not_computed_from() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cap = tmp.path();
+    copy_capture("flare", cap);
+    let raw = cap.join("frames/frame_01.dng");
+    let mut bytes = std::fs::read(&raw).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 1;
+    std::fs::write(&raw, bytes).unwrap();
+    common::verified_crosscheck_truth(cap);
+}
+
+/// The columns the verdict is computed from (tier = worse of the clipped ratio's and the
+/// unclipped scale's) and the statistics beside them: none may depend on whether the
+/// explanation stage ran (issue 23 item 5).
+const VERDICT_INPUTS: &[&str] = &[
+    "clipped_ratio", "clipped_ratio_bound", "ci_low", "ci_high", "log2_mean", "log2_median", "log2_mad", "log2_p05", "log2_p95",
+    "frac_sat_pred", "frac_sat_raw", "scale_unclipped", "scale_unclipped_ci_low", "scale_unclipped_ci_high", "scale_unclipped_method", "tier", "verdict",
+];
+
+#[test]
+fn no_explain_and_the_default_agree_exactly_on_every_verdict_input() {
+    // Exactly, not within a tolerance: both runs estimate every one of these columns with the
+    // same code on the same pixels and seeds. Before the fix, scale_unclipped was M0's with the
+    // stage and the tile median without it: vignetting-cos4 frame 0 read 1.5683 against 1.5105.
+    let ds = dataset();
+    let (with, without) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (_, a, _) = run_to(with.path(), &[ds.to_str().unwrap(), "--no-plots"]);
+    let (_, b, _) = run_to(without.path(), &[ds.to_str().unwrap(), "--no-plots", "--no-explain"]);
+    let key = |r: &Value| format!("{} f{} {}", r["capture_id"], r["frame"], r["method"]);
+    let (ra, rb) = (a["rows"].as_array().unwrap(), b["rows"].as_array().unwrap());
+    assert_eq!(ra.len(), rb.len());
+    assert!(ra.len() >= 40, "{} rows", ra.len());
+    for r in ra {
+        let other = rb.iter().find(|o| key(o) == key(r)).unwrap_or_else(|| panic!("{} missing under --no-explain", key(r)));
+        assert!(other["explain"].is_null(), "{}: --no-explain still explained", key(r));
+        for col in VERDICT_INPUTS {
+            assert_eq!(r[*col], other[*col], "{} {col}: {} with the explanation, {} without", key(r), r[*col], other[*col]);
+        }
+    }
 }
 
 #[test]

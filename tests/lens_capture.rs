@@ -96,7 +96,7 @@ fn profiled_capture_passes_tier_a_with_its_lensfun_profile_and_is_flagged_radial
         common::skip("profiled_capture_passes_tier_a_with_its_lensfun_profile_and_is_flagged_radial_without", &db_dir.join("slr-nikon.xml"));
         return;
     }
-    let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(profiled_capture().join("truth_crosscheck.json")).unwrap()).unwrap();
+    let truth = common::verified_crosscheck_truth(&profiled_capture());
     let frames = truth["captures"][0]["frames"].as_array().unwrap();
 
     let with = run_profiled(&["--lensfun-db", db_dir.to_str().unwrap()]);

@@ -105,3 +105,31 @@ where
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// Reads a capture's `truth_crosscheck.json` (written by `scripts/crosscheck_harness.py`) and
+/// verifies the SHA-256 it recorded of every file it was computed from (the HDRI and each
+/// frame's raw or render), so a truth is never compared with files it was not made from.
+/// Panics naming the file whose bytes changed, or a file the truth names without a checksum.
+pub fn verified_crosscheck_truth(capture_dir: &std::path::Path) -> serde_json::Value {
+    use sha2::{Digest, Sha256};
+    let path = capture_dir.join("truth_crosscheck.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!("{}: {e}. Every capture of datasets/default needs the independent truth: run `scripts/crosscheck_harness.py --write-truth --no-selftest datasets/default`", path.display())
+    });
+    let truth: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let check = |file: &serde_json::Value, sum: &serde_json::Value| {
+        let (file, sum) = (file.as_str().unwrap_or_else(|| panic!("{}: a file name is missing", path.display())), sum.as_str().unwrap_or_else(|| panic!("{}: {file} has no sha256", path.display())));
+        let bytes = std::fs::read(capture_dir.join(file)).unwrap_or_else(|e| panic!("{}: {file}: {e}", path.display()));
+        let got: String = Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(got, sum, "{}: {file} is not the file the truth was computed from (SHA-256 differs); re-run the cross-check with --write-truth", path.display());
+    };
+    let captures = truth["captures"].as_array().unwrap_or_else(|| panic!("{}: no captures", path.display()));
+    for c in captures {
+        check(&c["hdri"], &c["hdri_sha256"]);
+        for f in c["frames"].as_array().unwrap_or_else(|| panic!("{}: no frames", path.display())) {
+            let file = if f["raw"].is_string() { &f["raw"] } else { &f["render"] };
+            check(file, &f["sha256"]);
+        }
+    }
+    truth
+}
