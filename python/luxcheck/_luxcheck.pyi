@@ -60,7 +60,8 @@ class Results:
     @property
     def summary(self) -> dict[str, Any]:
         """The run summary: the object summary.json holds (tool, started, seconds, inputs,
-        parameters, counts, rows with their flags' evidence, explanations and timings).
+        parameters, counts, rows with their flags' evidence, explanations and timings, and the
+        rows' checksum `rows_crc32c`).
         """
 
     @property

@@ -842,10 +842,13 @@ impl Results {
     }
 
     /// The run summary: the object summary.json holds (tool, started, seconds, inputs,
-    /// parameters, counts, rows with their flags' evidence, explanations and timings).
+    /// parameters, counts, rows with their flags' evidence, explanations and timings, and the
+    /// rows' checksum `rows_crc32c`).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &self.summary)
+        let mut value = serde_json::to_value(&self.summary).map_err(|e| LuxcheckError::new_err(format!("cannot serialise: {e}")))?;
+        luxcheck::util::insert_rows_checksum(&mut value);
+        to_python(py, &value)
     }
 
     /// How the run came out, worst first: "error" (a capture could not be checked), "failed"

@@ -24,13 +24,18 @@ or not the GIL is released: both cores are busy either way. What the GIL decides
 RAYON_NUM_THREADS=1 (the library on one core), a luxcheck call of ≥ 0.3 s in one thread and a
 pure-Python loop of the same length in another:
 
-* GIL released: they run at once and finish together (first finish / last finish ≈ 1), in
-  ≈ max(call, loop) with two free cores, interleaved in ≈ call + loop on a shared one;
-* GIL held: the loop waits for the call, first finish / last finish ≈ 1/2.
+* GIL released: the loop runs during the call. When the call returns, the loop has done about
+  call/loop of its iterations, with two free cores (both at full speed) or on a shared one
+  (both at half speed, the call taking twice as long);
+* GIL held: the loop waits for the call and has done almost none of them (the interpreter hands
+  the GIL over only between bytecodes, never into a running Rust call).
 
-Assertion: first finish / last finish > 0.75 (best of 3 runs; not a wall-time ratio, for the
-autogroup reason above), the whole measurement retried up to 3 times. scripts/bench_python.py
-also measures two E_v calls in two threads with the default thread pool.
+Assertion: the share of the loop done when the call returns is more than half of call/loop
+(best of 3 runs; not a wall-time ratio, for the autogroup reason above), the whole measurement
+retried up to 3 times. An earlier form asserted first finish / last finish > 0.75, which a loop
+sized between 1× and 2× the call cannot reach on an idle machine (CI on a fresh runner,
+2026-12-17: 0.54–0.69 with the calls overlapping). scripts/bench_python.py also measures two
+E_v calls in two threads with the default thread pool.
 """
 
 from __future__ import annotations
@@ -69,10 +74,15 @@ SCRIPT = textwrap.dedent(
             break
         h *= 2
 
+    progress = [0]
+
     def spin(n):
         x = 0
         for k in range(n):
             x += k * k
+            if k & 1023 == 0:
+                progress[0] = k
+        progress[0] = n
         return x
 
     n = 200_000
@@ -83,17 +93,21 @@ SCRIPT = textwrap.dedent(
 
     def both():
         start = threading.Barrier(3)
-        ends = []
-        def run(f):
-            start.wait(); f(); ends.append(time.perf_counter())
-        threads = [threading.Thread(target=run, args=(call,)), threading.Thread(target=run, args=(loop,))]
+        done_at_call_end = []
+        def run_call():
+            start.wait(); call(); done_at_call_end.append(progress[0] / n)
+        def run_loop():
+            start.wait(); loop()
+        progress[0] = 0
+        threads = [threading.Thread(target=run_call), threading.Thread(target=run_loop)]
         for t in threads: t.start()
         start.wait(); t0 = time.perf_counter()
         for t in threads: t.join()
-        return max(ends) - t0, (min(ends) - t0) / (max(ends) - t0)
+        return time.perf_counter() - t0, done_at_call_end[0]
 
     runs = [both() for _ in range(3)]
-    print(json.dumps(dict(height=h, call=t_call, loop=t_loop, both=min(r[0] for r in runs), first_over_last=max(r[1] for r in runs))))
+    print(json.dumps(dict(height=h, call=t_call, loop=t_loop, both=min(r[0] for r in runs),
+                          loop_done_at_call_end=max(r[1] for r in runs), expected_if_overlapping=t_call / t_loop)))
     """
 )
 
@@ -106,7 +120,7 @@ def test_python_code_runs_while_a_luxcheck_call_computes():
         t = json.loads(out.stdout)
         assert t["call"] >= 0.3 or t["height"] >= 8192, t
         attempts.append(t)
-        if t["first_over_last"] > 0.75:
+        if t["loop_done_at_call_end"] > 0.5 * t["expected_if_overlapping"]:
             return
     raise AssertionError(f"call and Python loop did not overlap in 3 attempts: {attempts}")
 

@@ -61,11 +61,18 @@ fn rows_crc(value: &serde_json::Value) -> String {
 /// against exactly what is on disk.
 pub fn add_rows_checksum(path: &Path) -> io::Result<()> {
     let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path)?).map_err(io::Error::other)?;
-    let crc = rows_crc(&v);
-    if let Some(o) = v.as_object_mut() {
+    insert_rows_checksum(&mut v);
+    atomic_write_bytes(path, serde_json::to_string_pretty(&v).map_err(io::Error::other)?.as_bytes())
+}
+
+/// Sets [`ROWS_CHECKSUM_KEY`] of a `summary.json` object to the CRC32C of its `rows` as compact
+/// JSON: the member [`add_rows_checksum`] writes, for callers that hold the object (the Python
+/// `Results.summary`, which is to equal the file).
+pub fn insert_rows_checksum(summary: &mut serde_json::Value) {
+    let crc = rows_crc(summary);
+    if let Some(o) = summary.as_object_mut() {
         o.insert(ROWS_CHECKSUM_KEY.into(), serde_json::Value::String(crc));
     }
-    atomic_write_bytes(path, serde_json::to_string_pretty(&v).map_err(io::Error::other)?.as_bytes())
 }
 
 /// Checks the rows checksum of the `summary.json` at `path`: an error naming the file when it
