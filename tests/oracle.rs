@@ -103,6 +103,13 @@ fn exposure_model_matches_colour_hdri() {
             "average_illuminance",
             exposure::average_illuminance(cam.f_number, cam.exposure_time, cam.iso, exposure::METER_C_INCIDENT),
         );
+        // colour-hdri's EV conversions (exposure_value_to_luminance = K 2^EV / S, and the
+        // illuminance and inverse forms) at S = 100 turn EV100 into the same averages; the
+        // mutation campaign (docs/validation/mutants.md) found them untested.
+        check("average_luminance", exposure::exposure_value_to_luminance(cam.ev100(), 100.0, exposure::METER_K_REFLECTED));
+        check("average_illuminance", exposure::exposure_value_to_illuminance(cam.ev100(), 100.0, exposure::METER_C_INCIDENT));
+        check("ev100", exposure::luminance_to_exposure_value(num(case, "average_luminance"), 100.0, exposure::METER_K_REFLECTED));
+        check("ev100", exposure::illuminance_to_exposure_value(num(case, "average_illuminance"), 100.0, exposure::METER_C_INCIDENT));
         // The gain/offset form used for whole images agrees with the direct formula.
         let direct = cam.normalised_exposure(l);
         assert_rel(
