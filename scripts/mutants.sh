@@ -10,10 +10,11 @@
 # and the kill rate per module with its 95 % Wilson interval.
 #
 # Not part of CI (an hour or more). Usage:
-#   scripts/mutants.sh [--seed N] [--per-module K] [--work DIR] [--out FILE.json]
+#   scripts/mutants.sh [--seed N] [--per-module K] [--modules a,b] [--work DIR] [--out FILE.json]
 # Defaults: seed 23, 15 per module (60 in all), work folder target/mutants, summary
-# target/mutants/summary.json. MUTANTS_SUMMARY_ONLY=1 re-summarises the outcomes already in the
-# work folder. Needs `cargo install cargo-mutants` (27.x) and python3.
+# target/mutants/summary.json; --modules runs only the named ones (photometry, geometry,
+# compare, budget), keeping the others' outcomes in the work folder; MUTANTS_SUMMARY_ONLY=1
+# re-summarises the outcomes already there. Needs `cargo install cargo-mutants` (27.x), python3.
 # The run is made on a clone of the committed tree (the working tree is never mutated), built
 # with the test profile (opt-level 1, dependencies at 2); ../shared/data is found through
 # LUXCHECK_SHARED.
@@ -25,12 +26,14 @@ SEED=23
 PER_MODULE=15
 WORK="$ROOT/target/mutants"
 OUT=""
+ONLY=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --seed) SEED="$2"; shift 2 ;;
     --per-module) PER_MODULE="$2"; shift 2 ;;
     --work) WORK="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
+    --modules) ONLY="$2"; shift 2 ;;
     -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "mutants.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
@@ -52,6 +55,15 @@ MODULES=(
   "compare|src/compare/**/*.rs|--test flag_evidence --test saturation_verdict --test identifiability"
   "budget|src/explain/budget.rs|--test explain --test explain_coverage"
 )
+
+if [ -n "$ONLY" ]; then
+  kept=()
+  for spec in "${MODULES[@]}"; do
+    case ",$ONLY," in *",${spec%%|*},"*) kept+=("$spec") ;; esac
+  done
+  [ ${#kept[@]} -gt 0 ] || { echo "mutants.sh: --modules $ONLY names none of photometry, geometry, compare, budget" >&2; exit 2; }
+  MODULES=("${kept[@]}")
+fi
 
 mkdir -p "$WORK"
 TREE="$WORK/tree"
