@@ -188,10 +188,16 @@ fn calibrate_writes_absolute_luminance_exr_with_its_provenance() {
         "lagarde2016",
         "--colourspace",
         "ACEScg",
+        "--compression",
+        "PIZ",
     ]);
     assert_eq!(code, 0, "{err}");
     let map = one_json_object(&out);
     assert_eq!(map["method"], "lagarde2016");
+    assert_eq!(map["compression"], "piz");
+    assert_eq!(map["sample"], "half");
+    let header = &exr::meta::MetaData::read_from_file(&out_half, true).unwrap().headers[0];
+    assert_eq!(header.compression, exr::meta::attribute::Compression::PIZ);
     assert_eq!(map["colourspace"], "ACEScg");
     let back = read_image(&out_half).unwrap();
     assert_eq!(back.colourspace, Colourspace::AcesCg);
@@ -408,6 +414,12 @@ fn bad_values_exit_2_naming_the_problem() {
         &["half.exr", "half-float range"],
     );
     assert!(!half_out.exists());
+    // Lossy and unknown compressions are refused by name, before anything is read.
+    expect_bad_input(
+        &["calibrate", &g, "--lux", "10", "--compression", "b44"],
+        &["--compression", "b44", "lossy", "none, rle, zips, zip, piz"],
+    );
+    expect_bad_input(&["develop", "missing.dng", "-o", "x.exr", "--compression", "lzw"], &["--compression", "unknown EXR compression"]);
 }
 
 #[test]

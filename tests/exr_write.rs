@@ -1,11 +1,13 @@
-//! The ZIP EXR writer (src/image/exr.rs: blocks compressed by luxcheck with zlib-rs, written
-//! by the exr crate's block writer): exact read-back at odd sizes for float and half samples,
-//! the raw fallback for incompressible blocks, the header it declares, and I/O errors.
-//! scripts/crosscheck_exr_write.py reads the same kind of files with the OpenEXR library.
+//! The EXR writer (src/image/exr_write.rs: NONE/ZIPS/ZIP blocks made by luxcheck, ZIP and ZIPS
+//! deflated by libdeflate; RLE and PIZ by the exr crate; all written by the crate's block
+//! writer): exact read-back at odd sizes for float and half samples in every compression, the
+//! raw fallback for incompressible blocks, the header it declares, and I/O errors.
+//! scripts/crosscheck_exr_write.py reads the same kinds of files with the OpenEXR library, the
+//! independent reader; the read-back here is the exr crate's decoder.
 
 use std::path::Path;
 
-use luxcheck::image::{read_image, write_exr, ExrSample, Image, ImageError};
+use luxcheck::image::{read_image, write_exr, write_exr_compressed, ExrCompression, ExrSample, Image, ImageError};
 use luxcheck::photometry::Colourspace;
 use ndarray::Array3;
 
@@ -50,18 +52,21 @@ fn assert_bits_eq(path: &Path, got: &Array3<f32>, expected: &Array3<f32>) {
     }
 }
 
+/// Writes `pixels` in every compression and reads each file back bit-exactly.
 fn round_trip(pixels: Array3<f32>, sample: ExrSample, name: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join(name);
     let img = Image::new(pixels, Colourspace::AcesCg);
-    write_exr(&path, &img, sample).unwrap();
-    let back = read_image(&path).unwrap();
-    assert_bits_eq(&path, &back.pixels, &img.pixels);
-    assert_eq!(back.colourspace, Colourspace::AcesCg);
+    for compression in ExrCompression::ALL {
+        let path = dir.path().join(format!("{compression}_{name}"));
+        write_exr_compressed(&path, &img, sample, compression).unwrap();
+        let back = read_image(&path).unwrap();
+        assert_bits_eq(&path, &back.pixels, &img.pixels);
+        assert_eq!(back.colourspace, Colourspace::AcesCg);
+    }
 }
 
 #[test]
-fn float_zip_round_trip_is_bit_identical_at_odd_sizes_for_random_and_smooth_data() {
+fn float_round_trip_is_bit_identical_in_every_compression_at_odd_sizes_for_random_and_smooth_data() {
     for (i, &(w, h)) in SIZES.iter().enumerate() {
         round_trip(random_f32(w, h, 7 + i as u32), ExrSample::Float, &format!("random_{w}x{h}.exr"));
         round_trip(smooth_f32(w, h), ExrSample::Float, &format!("smooth_{w}x{h}.exr"));
@@ -69,7 +74,7 @@ fn float_zip_round_trip_is_bit_identical_at_odd_sizes_for_random_and_smooth_data
 }
 
 #[test]
-fn half_zip_round_trip_is_bit_identical_for_half_representable_values_at_odd_sizes() {
+fn half_round_trip_is_bit_identical_in_every_compression_for_half_representable_values_at_odd_sizes() {
     for (i, &(w, h)) in SIZES.iter().enumerate() {
         // Random finite half bit patterns (subnormals, ±0, up to ±65504), widened to f32.
         let mut next = bits(99 + i as u32);
@@ -109,6 +114,42 @@ fn zip_writer_declares_zip16_increasing_scanlines_with_bgr_channels_and_compress
         // Smooth data compresses: the file is well under the raw sample bytes.
         let size = std::fs::metadata(&path).unwrap().len() as usize;
         assert!(size < w * h * 3 * bytes / 2, "{size} bytes for {w}×{h}×3×{bytes}");
+    }
+}
+
+/// Each compression is declared as OpenEXR's constant of that name, and the compressed ones make
+/// a 601×401 float image, smooth above and black below (as a panorama's ground under a night
+/// sky), smaller than NONE does (NONE is exactly header + offset table + per-line block headers
+/// + raw samples). The black half is what RLE shrinks: its byte-split, delta-coded f32 samples
+/// are runs only where the samples repeat byte for byte.
+#[test]
+fn each_compression_is_declared_by_its_openexr_name_and_only_none_stores_the_image_raw() {
+    use exr::meta::attribute::Compression;
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (601, 401);
+    let mut pixels = smooth_f32(w, h);
+    pixels.slice_mut(ndarray::s![h / 2.., .., ..]).fill(0.0);
+    let img = Image::new(pixels, Colourspace::Srgb);
+    let mut sizes = Vec::new();
+    for (compression, declared) in [
+        (ExrCompression::None, Compression::Uncompressed),
+        (ExrCompression::Rle, Compression::RLE),
+        (ExrCompression::Zips, Compression::ZIP1),
+        (ExrCompression::Zip, Compression::ZIP16),
+        (ExrCompression::Piz, Compression::PIZ),
+    ] {
+        let path = dir.path().join(format!("{compression}.exr"));
+        write_exr_compressed(&path, &img, ExrSample::Float, compression).unwrap();
+        let meta = exr::meta::MetaData::read_from_file(&path, true).unwrap();
+        assert_eq!(meta.headers[0].compression, declared, "{compression}");
+        sizes.push((compression, std::fs::metadata(&path).unwrap().len() as usize));
+    }
+    let raw = w * h * 3 * 4;
+    let (_, none) = sizes[0];
+    // NONE: one block per line, each with a 4-byte y and a 4-byte size, plus an 8-byte offset.
+    assert!(none >= raw + h * 16 && none < raw + h * 16 + 2048, "NONE file {none} bytes for {raw} raw");
+    for &(compression, size) in &sizes[1..] {
+        assert!(size < none, "{compression}: {size} bytes, not below NONE's {none}");
     }
 }
 

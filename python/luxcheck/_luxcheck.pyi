@@ -264,14 +264,15 @@ def read_image(path: PathLike) -> tuple[npt.NDArray[np.float32], dict[str, Any]]
     Library: luxcheck::image::read_image.
     """
 
-def write_exr(path: PathLike, image: FloatImage, colourspace: Colourspace = "sRGB", half: bool = False, attributes: Optional[Mapping[str, str]] = None) -> None:
+def write_exr(path: PathLike, image: FloatImage, colourspace: Colourspace = "sRGB", half: bool = False, attributes: Optional[Mapping[str, str]] = None, compression: Literal["none", "rle", "zips", "zip", "piz"] = "zip") -> None:
     """Writes image (any (height, width, 3) float32/float64 array; float64 is rounded to float32)
-    as an OpenEXR file: RGB, ZIP compression, written atomically, the colourspace recorded as
-    the luxcheck:colourspace and chromaticities attributes, `attributes` (str → str) as string
-    attributes. half=True stores 16-bit half floats and fails (writing nothing) when a value
-    exceeds ±65504. Non-finite pixels are a ValueError.
+    as an OpenEXR file: RGB scanlines, `compression` (OpenEXR's name: "none", "rle", "zips",
+    "zip" (the default), "piz"; lossy ones are a ValueError), written atomically, the colourspace
+    recorded as the luxcheck:colourspace and chromaticities attributes, `attributes` (str → str)
+    as string attributes. half=True stores 16-bit half floats and fails (writing nothing) when a
+    value exceeds ±65504. Non-finite pixels are a ValueError.
 
-    Library: luxcheck::image::write_exr (exr crate, zlib-rs compression).
+    Library: luxcheck::image::write_exr_compressed (exr crate; libdeflate for ZIP/ZIPS).
     """
 
 def inspect(raw_path: PathLike) -> dict[str, Any]:

@@ -25,7 +25,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use pyo3::IntoPyObjectExt;
 
-use luxcheck::image::{self as image_io, contain_decoder_panics, ExrSample, Image, ImageError};
+use luxcheck::image::{self as image_io, contain_decoder_panics, ExrCompression, ExrSample, Image, ImageError};
 use luxcheck::photometry::exposure::{self, LensParameters};
 use luxcheck::photometry::hemisphere::{self, Sample};
 use luxcheck::photometry::{Colourspace, IlluminanceMethod, PhotometryError};
@@ -632,14 +632,15 @@ fn read_image<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(Bound<'py, PyArr
 }
 
 /// Writes image (any (height, width, 3) float32/float64 array; float64 is rounded to float32)
-/// as an OpenEXR file: RGB, ZIP compression, written atomically, the colourspace recorded as
+/// as an OpenEXR file: RGB scanlines, `compression` (OpenEXR's name: "none", "rle", "zips",
+/// "zip" (the default), "piz"; lossy ones are a ValueError), written atomically, the colourspace recorded as
 /// the luxcheck:colourspace and chromaticities attributes, `attributes` (str → str) as string
 /// attributes. half=True stores 16-bit half floats and fails (writing nothing) when a value
 /// exceeds ±65504. Non-finite pixels are a ValueError.
 ///
-/// Library: luxcheck::image::write_exr (exr crate, zlib-rs compression).
+/// Library: luxcheck::image::write_exr_compressed (exr crate; libdeflate for ZIP/ZIPS).
 #[pyfunction]
-#[pyo3(signature = (path, image, colourspace = None, half = false, attributes = None), text_signature = "(path, image, colourspace='sRGB', half=False, attributes=None)")]
+#[pyo3(signature = (path, image, colourspace = None, half = false, attributes = None, compression = "zip"), text_signature = "(path, image, colourspace='sRGB', half=False, attributes=None, compression='zip')")]
 fn write_exr(
     py: Python<'_>,
     path: PathBuf,
@@ -647,7 +648,10 @@ fn write_exr(
     colourspace: Option<&Bound<'_, PyAny>>,
     half: bool,
     attributes: Option<std::collections::BTreeMap<String, String>>,
+    compression: &str,
 ) -> PyResult<()> {
+    let compression: ExrCompression =
+        compression.parse().map_err(|m: String| PyValueError::new_err(format!("compression: {m}")))?;
     let pixels = Pixels::borrow(image, "image")?;
     let colourspace = colourspace_arg(colourspace)?;
     let sample = if half { ExrSample::Half } else { ExrSample::Float };
@@ -658,7 +662,7 @@ fn write_exr(
     detached(py, move || {
         let mut img = Image::new(owned, colourspace);
         img.attributes = attributes.unwrap_or_default();
-        image_io::write_exr(&path, &img, sample).map_err(Failure::from_error)
+        image_io::write_exr_compressed(&path, &img, sample, compression).map_err(Failure::from_error)
     })
 }
 

@@ -141,6 +141,9 @@ def test_write_exr_refuses_what_it_cannot_store(tmp_path):
         luxcheck.write_exr(out, a)
     with pytest.raises(ValueError, match="image: expected a numpy.ndarray"):
         luxcheck.write_exr(out, np.ones((4, 4)))
+    with pytest.raises(ValueError, match=r"compression: b44 is lossy"):
+        luxcheck.write_exr(out, ones(), compression="b44")
+    assert not out.exists()
 
 
 def test_write_into_a_missing_folder_is_a_luxcheck_or_file_not_found_error(tmp_path):

@@ -58,6 +58,18 @@ def test_write_exr_half_stores_numpys_float16_rounding(tmp_path):
     np.testing.assert_array_equal(stored, rgb.astype(np.float32).astype(np.float16))
 
 
+@pytest.mark.parametrize("name,constant", [("none", "NO_COMPRESSION"), ("rle", "RLE_COMPRESSION"),
+                                           ("zips", "ZIPS_COMPRESSION"), ("zip", "ZIP_COMPRESSION"),
+                                           ("piz", "PIZ_COMPRESSION")])
+def test_write_exr_in_each_compression_is_read_bit_for_bit_by_openexr(tmp_path, name, constant):
+    rgb = np.random.default_rng(4).lognormal(0, 3, size=(37, 74, 3)).astype(np.float32)
+    rgb[20:] = 0  # a black half, so every compression (RLE too) stores compressed blocks
+    path = tmp_path / f"{name}.exr"
+    luxcheck.write_exr(path, rgb, compression=name.upper())
+    assert header_of(path)["compression"] == getattr(OpenEXR, constant)
+    np.testing.assert_array_equal(read_with_openexr(path), rgb)
+
+
 def test_write_exr_of_float64_stores_the_float32_rounding(tmp_path):
     rgb = np.random.default_rng(3).lognormal(size=(4, 8, 3))
     path = tmp_path / "d.exr"

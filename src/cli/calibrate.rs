@@ -9,7 +9,8 @@ use serde::Serialize;
 
 use super::illuminance::{error_context, load_panorama, parse_method};
 use super::{Global, Outcome};
-use crate::image::{write_exr, ExrSample, Image, CHANNELS_ATTRIBUTE, FORMAT_ATTRIBUTE};
+use super::exr_output::ExrOutput;
+use crate::image::{write_exr_compressed, ExrCompression, ExrSample, Image, CHANNELS_ATTRIBUTE, FORMAT_ATTRIBUTE};
 use crate::photometry::hemisphere::{apply_scale, calibration_scale, upper_hemisphere_illuminance};
 use crate::photometry::{Colourspace, IlluminanceMethod};
 
@@ -30,9 +31,8 @@ pub struct Args {
     /// Colourspace of the linear RGB values (default: the file's attribute, else sRGB).
     #[arg(long, value_name = "NAME")]
     pub colourspace: Option<String>,
-    /// Write 16-bit half floats instead of 32-bit floats (fails if a value exceeds 65504).
-    #[arg(long)]
-    pub half: bool,
+    #[command(flatten)]
+    pub exr: ExrOutput,
 }
 
 /// What `luxcheck calibrate --json` prints.
@@ -52,6 +52,8 @@ pub struct CalibrateReport {
     pub illuminance_after_lux: f64,
     /// `"float"` or `"half"`.
     pub sample: &'static str,
+    /// The output's compression (`zip`, `none`, …).
+    pub compression: ExrCompression,
 }
 
 /// `<stem>.calibrated.exr` beside `input`.
@@ -79,7 +81,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         .with_context(|| error_context(file, args.method))?;
     apply_scale(image.pixels.view_mut(), calibration.scale);
 
-    let sample = if args.half { ExrSample::Half } else { ExrSample::Float };
+    let sample = args.exr.sample();
     let mut written = Image {
         pixels: image.pixels,
         colourspace: image.colourspace,
@@ -90,7 +92,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
     }
     written.attributes.extend(calibration.attributes(&file.display().to_string()));
 
-    write_exr(&output, &written, sample)?;
+    write_exr_compressed(&output, &written, sample, args.exr.compression)?;
     // Illuminance of exactly what was stored (half rounding included).
     let stored = match sample {
         ExrSample::Float => None,
@@ -108,10 +110,11 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         lux: calibration.lux,
         scale: calibration.scale,
         illuminance_after_lux,
-        sample: if args.half { "half" } else { "float" },
+        sample: if args.exr.half { "half" } else { "float" },
+        compression: args.exr.compression,
     };
     let human = format!(
-        "{} → {}\n  illuminance before {} (method {}, {}), measured {} lx, scale {}\n  illuminance of the written {} pixels: {} lx",
+        "{} → {}\n  illuminance before {} (method {}, {}), measured {} lx, scale {}\n  illuminance of the written {} pixels ({} compression): {} lx",
         report.file.display(),
         report.output.display(),
         report.illuminance_before_lux,
@@ -120,6 +123,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         report.lux,
         report.scale,
         report.sample,
+        report.compression,
         report.illuminance_after_lux
     );
     Outcome::ok(&report, human)

@@ -7,7 +7,7 @@ use anyhow::Context;
 use serde::Serialize;
 
 use super::{Global, Outcome};
-use crate::image::{write_exr, ExrSample};
+use crate::image::write_exr_compressed;
 use crate::photometry::Colourspace;
 use crate::raw::{develop, DevelopOptions, WhiteLevelChoice};
 
@@ -16,7 +16,7 @@ use crate::raw::{develop, DevelopOptions, WhiteLevelChoice};
 pub struct Args {
     /// The raw frame (CR2, CR3, NEF, ARW, DNG, RAF, RW2, ORF, …).
     pub raw: PathBuf,
-    /// Output OpenEXR file (32-bit float, ZIP), written atomically.
+    /// Output OpenEXR file (32-bit float, ZIP unless told), written atomically.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Demosaicing: `superpixel` (half size, exact) or `bilinear` (full size); LinearRaw DNGs
@@ -32,9 +32,8 @@ pub struct Args {
     /// Also write the saturation mask (255 where any CFA site is at the white level) as a PNG.
     #[arg(long)]
     pub mask: Option<PathBuf>,
-    /// Write 16-bit half floats instead of 32-bit floats.
-    #[arg(long)]
-    pub half: bool,
+    #[command(flatten)]
+    pub exr: super::exr_output::ExrOutput,
     /// White level (1.0 and the saturation mask): a raw code N (0 < N ≤ 65535), or `auto` for
     /// the clipping plateau detected in the histogram (the file's level when none is found).
     /// Default: the file's level.
@@ -84,8 +83,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         white_level: args.white_level.unwrap_or_default(),
     };
     let frame = develop(&args.raw, &opts)?;
-    let sample = if args.half { ExrSample::Half } else { ExrSample::Float };
-    write_exr(&args.output, &frame.image, sample)?;
+    write_exr_compressed(&args.output, &frame.image, args.exr.sample(), args.exr.compression)?;
     if let Some(mask_path) = &args.mask {
         let (h, w) = frame.saturated.dim();
         let bytes: Vec<u8> = frame.saturated.iter().map(|&s| if s { 255 } else { 0 }).collect();

@@ -6,7 +6,6 @@ use std::time::Instant;
 use anyhow::Context;
 
 use super::{Global, Outcome};
-use crate::image::ExrSample;
 use crate::merge::{self, MergeMode, MergeOptions, MergeOutputs, RequestedResponse, Response, Weighting};
 
 /// Arguments of `luxcheck merge`.
@@ -55,9 +54,8 @@ pub struct Args {
     /// Write the map of pixels saturated in every frame as an 8-bit PNG (255 = clipped).
     #[arg(long)]
     pub clipped_map: Option<PathBuf>,
-    /// Write half floats instead of 32-bit floats.
-    #[arg(long)]
-    pub half: bool,
+    #[command(flatten)]
+    pub exr: super::exr_output::ExrOutput,
     /// White level of the raw frames: a raw code N (0 < N ≤ 65535), or `auto` for the lowest
     /// clipping plateau detected in any frame (used for every frame; the files' levels when
     /// none is found). Default: each file's level.
@@ -88,8 +86,7 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         raw_white_level: args.white_level.unwrap_or_default(),
         ..MergeOptions::default()
     };
-    let sample = if args.half { ExrSample::Half } else { ExrSample::Float };
-    let outputs = MergeOutputs { exr: &args.output, sample, ghost_map: args.ghost_map.as_deref(), clipped_map: args.clipped_map.as_deref() };
+    let outputs = MergeOutputs { exr: &args.output, sample: args.exr.sample(), compression: args.exr.compression, ghost_map: args.ghost_map.as_deref(), clipped_map: args.clipped_map.as_deref() };
     let report = merge::merge_to_files(&args.frames, opts, &requested, &outputs, start)?;
     let mut human = format!(
         "merged {} frame(s) ({}×{}, mode {}, weighting {}, response {}) -> {}\n",

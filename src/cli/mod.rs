@@ -11,6 +11,7 @@ pub mod calibrate;
 pub mod compare;
 pub mod develop;
 pub mod expose;
+pub mod exr_output;
 pub mod fisheye_illuminance;
 pub mod illuminance;
 pub mod inspect;

@@ -4,27 +4,24 @@
 //! float or u32 samples, every compression the crate decodes (none, RLE, ZIPS, ZIP, PIZ,
 //! PXR24, B44, B44A, DWAA, DWAB). The first layer holding R, G and B channels (or a lone
 //! Y channel, expanded to grey) is read; alpha and other channels are ignored. String
-//! attributes are kept in [`Image::attributes`]. Writing: one RGB layer, scanlines, ZIP
-//! (16-line blocks), float or half samples; the blocks are compressed here with zlib-rs in
-//! parallel (see [`zip_scanline_chunks`]) and written by the crate's block writer.
+//! attributes are kept in [`Image::attributes`]. Writing is in [`super::exr_write`].
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use ::exr::error::Error as ExrError;
-use ::exr::image::Layer;
-use ::exr::image::{AnyChannels, Blocks, Encoding, FlatSamples, SpecificChannels};
+use ::exr::image::{AnyChannels, FlatSamples};
 use ::exr::math::Vec2;
 use ::exr::meta::attribute::Chromaticities;
-use ::exr::meta::attribute::{AttributeValue, Compression, IntegerBounds, LineOrder, Text};
-use ::exr::meta::header::{ImageAttributes, LayerAttributes};
+use ::exr::meta::attribute::{AttributeValue, Compression, Text};
+use ::exr::meta::header::LayerAttributes;
 use ::exr::meta::MetaData;
 use ::exr::prelude::f16;
 use ::exr::prelude::traits::*;
 use ndarray::Array3;
 
 use super::{
-    check_decoded_size, contain_decoder_panics, ExrSample, Image, ImageError, ImageFormat, CHANNELS_ATTRIBUTE,
+    check_decoded_size, contain_decoder_panics, Image, ImageError, ImageFormat, CHANNELS_ATTRIBUTE,
     COLOURSPACE_ATTRIBUTE,
 };
 use crate::photometry::Colourspace;
@@ -104,8 +101,8 @@ fn choose_channels(names: &[String]) -> Option<ChannelChoice> {
 
 /// Standard OpenEXR text attributes the `exr` crate keeps in typed fields (they cannot be
 /// written as custom attributes), by their names in the file.
-type TextField = fn(&mut LayerAttributes) -> &mut Option<Text>;
-const STANDARD_TEXT_ATTRIBUTES: [(&str, TextField); 7] = [
+pub(super) type TextField = fn(&mut LayerAttributes) -> &mut Option<Text>;
+pub(super) const STANDARD_TEXT_ATTRIBUTES: [(&str, TextField); 7] = [
     ("owner", |a| &mut a.owner),
     ("comments", |a| &mut a.comments),
     ("capDate", |a| &mut a.capture_date),
@@ -115,7 +112,7 @@ const STANDARD_TEXT_ATTRIBUTES: [(&str, TextField); 7] = [
     ("wrapmodes", |a| &mut a.wrap_mode_name),
 ];
 
-fn is_reserved_attribute(name: &str) -> bool {
+pub(super) fn is_reserved_attribute(name: &str) -> bool {
     ::exr::meta::header::standard_names::ALL.contains(&name.as_bytes())
 }
 
@@ -124,7 +121,7 @@ fn text_to_string(text: &Text) -> String {
 }
 
 /// Text attribute from a string; EXR strings are bytes, so UTF-8 is stored as is.
-fn string_to_text(s: &str) -> Text {
+pub(super) fn string_to_text(s: &str) -> Text {
     Text::from_slice_unchecked(s.as_bytes())
 }
 
@@ -180,7 +177,7 @@ fn colourspace_of_chromaticities(ch: &Chromaticities) -> Option<Colourspace> {
     })
 }
 
-fn chromaticities_of(cs: Colourspace) -> Chromaticities {
+pub(super) fn chromaticities_of(cs: Colourspace) -> Chromaticities {
     let p = cs.primaries();
     let w = cs.whitepoint();
     let v = |xy: [f64; 2]| Vec2(xy[0] as f32, xy[1] as f32);
@@ -612,203 +609,6 @@ impl ExrRows {
         .map_err(|m| panic_error(path, m))?;
         result.map_err(|e| map_exr_error(path, compression, e))
     }
-}
-
-/// Writes one RGB layer (ZIP, scanlines) atomically; see [`super::write_exr`].
-pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), ImageError> {
-    let (height, width, channels) = image.pixels.dim();
-    if channels != 3 || width == 0 || height == 0 {
-        return Err(ImageError::Unrepresentable {
-            path: path.to_path_buf(),
-            message: format!("expected a non-empty RGB image, got {width}×{height}×{channels}"),
-        });
-    }
-    if sample == ExrSample::Half {
-        let max_half = f16::MAX.to_f32();
-        let over: Vec<f32> = image.pixels.iter().copied().filter(|v| v.abs() > max_half).collect();
-        if !over.is_empty() {
-            let largest = over.iter().fold(0f32, |m, v| m.max(v.abs()));
-            return Err(ImageError::Unrepresentable {
-                path: path.to_path_buf(),
-                message: format!(
-                    "{} value(s) exceed the half-float range ±{max_half} (largest {largest}); write float samples instead",
-                    over.len()
-                ),
-            });
-        }
-    }
-    let pixels = image.pixels.as_standard_layout();
-    let flat = pixels.as_slice().expect("standard layout is contiguous");
-
-    let mut layer_attributes = LayerAttributes::default();
-    for (key, value) in &image.attributes {
-        if let Some((_, field)) = STANDARD_TEXT_ATTRIBUTES.iter().find(|(name, _)| name == key) {
-            *field(&mut layer_attributes) = Some(string_to_text(value));
-        } else if !is_reserved_attribute(key) {
-            layer_attributes
-                .other
-                .insert(string_to_text(key), AttributeValue::Text(string_to_text(value)));
-        }
-        // Other reserved names (`channels`, `compression`, …) describe the file being written
-        // and are set by the writer itself.
-    }
-    layer_attributes.other.insert(
-        string_to_text(COLOURSPACE_ATTRIBUTE),
-        AttributeValue::Text(string_to_text(image.colourspace.name())),
-    );
-    let mut image_attributes = ImageAttributes::new(IntegerBounds::from_dimensions((width, height)));
-    image_attributes.chromaticities = Some(chromaticities_of(image.colourspace));
-    let encoding = Encoding {
-        compression: Compression::ZIP16,
-        blocks: Blocks::ScanLines,
-        line_order: LineOrder::Increasing,
-    };
-
-    let headers = match sample {
-        ExrSample::Float => {
-            let channels = SpecificChannels::rgb(|_: Vec2<usize>| (0f32, 0f32, 0f32));
-            let layer = Layer::new((width, height), layer_attributes, encoding, channels);
-            ::exr::image::Image::new(image_attributes, layer).write().infer_meta_data()
-        }
-        ExrSample::Half => {
-            let channels = SpecificChannels::rgb(|_: Vec2<usize>| (f16::ZERO, f16::ZERO, f16::ZERO));
-            let layer = Layer::new((width, height), layer_attributes, encoding, channels);
-            ::exr::image::Image::new(image_attributes, layer).write().infer_meta_data()
-        }
-    };
-    let chunks = zip_scanline_chunks(&headers[0], flat, width, height);
-
-    let result = crate::util::atomic_write(path, |w| {
-        use ::exr::block::writer::ChunksWriter as _;
-        ::exr::block::write(w, headers, true, |_meta, writer| {
-            for (index, chunk) in chunks.into_iter().enumerate() {
-                writer.write_chunk(index, chunk)?;
-            }
-            Ok(())
-        })
-        .map_err(|e| match e {
-            ExrError::Io(io) => io,
-            other => std::io::Error::other(other.to_string()),
-        })
-    });
-    result.map_err(|source| ImageError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Lines per block of OpenEXR's ZIP compression (`ZIP_COMPRESSION`, 16 scanlines per chunk).
-const ZIP_LINES_PER_BLOCK: usize = 16;
-
-/// zlib level of the ZIP blocks: OpenEXR's default (`zipCompressionLevel` 4 since 3.1.3)
-/// and the level the `exr` crate uses.
-const ZIP_LEVEL: u32 = 4;
-
-/// Compresses an RGB image (`flat`: row-major, interleaved R,G,B f32) into the scanline
-/// chunks of a ZIP (16-line) OpenEXR file described by `header`, in parallel.
-///
-/// The `exr` crate would do the same with miniz_oxide at ~30 MB/s a core; this uses zlib-rs
-/// (through flate2, ~60 MB/s a core on float blocks: the 7×24 MP merge's write went from
-/// 4.9 s to 3.2 s) and hands the finished chunks to the crate's block writer, which writes the
-/// header, offset table and chunks. All chunks are held in memory until written (the
-/// compressed size of the image).
-///
-/// Layout, per the OpenEXR file layout ("Scan Line Blocks" in
-/// <https://openexr.com/en/latest/OpenEXRFileLayout.html>) and the ZIP compressor
-/// (`ImfZip.cpp` / `internal_zip.c` in OpenEXR): a block holds lines
-/// `y0 .. y0 + 16` (fewer in the last block); each line holds, for every channel in the
-/// header's order (alphabetical: B, G, R), `width` little-endian samples. Before deflating,
-/// the block's bytes are reordered (even-indexed bytes, then odd-indexed bytes) and
-/// delta-coded (`out[i] = in[i] - in[i-1] + 128`, wrapping, the first byte kept); the
-/// result is a zlib stream. A block whose compressed form is not smaller than its raw bytes
-/// is stored raw, as OpenEXR and the `exr` crate do. Samples are written bit-exactly (f32
-/// as is, f16 by round-to-nearest from f32).
-fn zip_scanline_chunks(
-    header: &::exr::meta::header::Header,
-    flat: &[f32],
-    width: usize,
-    height: usize,
-) -> Vec<::exr::block::chunk::Chunk> {
-    use ::exr::block::chunk::{Chunk, CompressedBlock, CompressedScanLineBlock};
-    use ::exr::meta::attribute::SampleType;
-    use rayon::prelude::*;
-
-    // Which interleaved component (0 R, 1 G, 2 B) and sample type each header channel is.
-    let channels: Vec<(usize, SampleType)> = header
-        .channels
-        .list
-        .iter()
-        .map(|channel| {
-            let component = match channel.name.to_string().as_str() {
-                "R" => 0,
-                "G" => 1,
-                "B" => 2,
-                other => unreachable!("write_exr declares only R, G, B channels, not {other}"),
-            };
-            (component, channel.sample_type)
-        })
-        .collect();
-    let y_offset = header.own_attributes.layer_position.y();
-    let block_count = height.div_ceil(ZIP_LINES_PER_BLOCK);
-
-    (0..block_count)
-        .into_par_iter()
-        .map(|block| {
-            let y0 = block * ZIP_LINES_PER_BLOCK;
-            let lines = ZIP_LINES_PER_BLOCK.min(height - y0);
-            let mut raw = Vec::with_capacity(lines * width * header.channels.bytes_per_pixel);
-            for y in y0..y0 + lines {
-                let row = &flat[y * width * 3..(y + 1) * width * 3];
-                for &(component, sample_type) in &channels {
-                    let samples = row.iter().skip(component).step_by(3);
-                    match sample_type {
-                        SampleType::F32 => samples.for_each(|v| raw.extend_from_slice(&v.to_le_bytes())),
-                        SampleType::F16 => {
-                            samples.for_each(|v| raw.extend_from_slice(&f16::from_f32(*v).to_le_bytes()))
-                        }
-                        SampleType::U32 => unreachable!("write_exr declares only half or float channels"),
-                    }
-                }
-            }
-            let compressed = zip_compress(&raw);
-            let compressed_pixels_le = if compressed.len() < raw.len() { compressed } else { raw };
-            Chunk {
-                layer_index: 0,
-                compressed_block: CompressedBlock::ScanLine(CompressedScanLineBlock {
-                    y_coordinate: y0 as i32 + y_offset,
-                    compressed_pixels_le,
-                }),
-            }
-        })
-        .collect()
-}
-
-/// OpenEXR's ZIP predictor and deflate of one block's little-endian bytes (see
-/// [`zip_scanline_chunks`]).
-fn zip_compress(raw: &[u8]) -> Vec<u8> {
-    use std::io::Write as _;
-    let n = raw.len();
-    let half = n.div_ceil(2);
-    let mut predicted = vec![0u8; n];
-    {
-        let (first, second) = predicted.split_at_mut(half);
-        for (i, pair) in raw.chunks(2).enumerate() {
-            first[i] = pair[0];
-            if let Some(&b) = pair.get(1) {
-                second[i] = b;
-            }
-        }
-    }
-    let mut previous = predicted.first().copied().unwrap_or(0);
-    for byte in predicted.iter_mut().skip(1) {
-        let current = *byte;
-        *byte = current.wrapping_sub(previous).wrapping_add(128);
-        previous = current;
-    }
-    let mut encoder =
-        flate2::write::ZlibEncoder::new(Vec::with_capacity(n / 2 + 64), flate2::Compression::new(ZIP_LEVEL));
-    encoder.write_all(&predicted).expect("writing to a Vec cannot fail");
-    encoder.finish().expect("writing to a Vec cannot fail")
 }
 
 #[cfg(test)]

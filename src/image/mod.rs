@@ -17,10 +17,12 @@ use ndarray::Array3;
 use crate::photometry::Colourspace;
 
 pub mod exr;
+pub mod exr_write;
 pub mod hdr;
 pub mod ldr;
 pub mod sniff;
 
+pub use exr_write::ExrCompression;
 pub use sniff::{sniff_bytes, sniff_file, FileFormat};
 
 /// Attribute holding the colourspace name (colour-science spelling) in files luxcheck writes.
@@ -236,16 +238,27 @@ pub fn open_row_stream(path: &Path) -> Result<Option<exr::ExrRows>, ImageError> 
     exr::ExrRows::open(path)
 }
 
-/// Writes `image` as an OpenEXR file (RGB, ZIP compression), atomically, with
+/// Writes `image` as an OpenEXR file (RGB, ZIP compression, OpenEXR's default), atomically;
+/// see [`write_exr_compressed`].
+pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), ImageError> {
+    write_exr_compressed(path, image, sample, ExrCompression::Zip)
+}
+
+/// Writes `image` as an OpenEXR file (RGB scanlines, `compression`), atomically, with
 /// `image.attributes` as string attributes, the colourspace recorded as
 /// `luxcheck:colourspace` and as the standard `chromaticities` attribute.
 ///
 /// [`ExrSample::Half`] fails (writing nothing) when a finite value lies beyond the
 /// half-float range (|v| > 65504) rather than storing infinity. Non-finite pixels are
 /// refused too.
-pub fn write_exr(path: &Path, image: &Image, sample: ExrSample) -> Result<(), ImageError> {
+pub fn write_exr_compressed(
+    path: &Path,
+    image: &Image,
+    sample: ExrSample,
+    compression: ExrCompression,
+) -> Result<(), ImageError> {
     check_finite(path, &image.pixels)?;
-    exr::write_exr(path, image, sample)
+    exr_write::write_exr(path, image, sample, compression)
 }
 
 /// Refuses to decode an image whose header promises far more pixel data than a file of

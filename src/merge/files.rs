@@ -9,7 +9,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::{FrameReport, MergeError, MergeOptions, RequestedResponse, Response};
-use crate::image::{write_exr, ExrSample};
+use crate::image::{write_exr_compressed, ExrCompression, ExrSample};
 
 /// Where the merge is written.
 #[derive(Debug, Clone, Copy)]
@@ -18,6 +18,8 @@ pub struct MergeOutputs<'a> {
     pub exr: &'a Path,
     /// Its sample type.
     pub sample: ExrSample,
+    /// Its compression.
+    pub compression: ExrCompression,
     /// The per-pixel count of rejected frames as an 8-bit PNG.
     pub ghost_map: Option<&'a Path>,
     /// The pixels saturated in every frame as an 8-bit PNG (255 = clipped).
@@ -67,7 +69,7 @@ pub fn merge_to_files(paths: &[PathBuf], mut opts: MergeOptions, requested: &Req
     let merge_seconds = t_merge.elapsed().as_secs_f64();
     drop(frames);
     let t_write = Instant::now();
-    write_exr(out.exr, &result.image, out.sample)?;
+    write_exr_compressed(out.exr, &result.image, out.sample, out.compression)?;
     let write_seconds = t_write.elapsed().as_secs_f64();
     let (w, h) = (result.image.width(), result.image.height());
     if let Some(p) = out.ghost_map {
