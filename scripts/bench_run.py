@@ -10,19 +10,21 @@
   reading luxcheck's results.csv so that luxcheck is not run twice);
 * `luxcheck illuminance` / `calibrate` of the HDRI rewritten as an uncompressed RGB f32 EXR,
   against OpenEXR reading that file and OpenEXR + colour-hdri's
-  `upper_hemisphere_illuminance_Lagarde2016` on it.
+  `upper_hemisphere_illuminance_Lagarde2016` on it; `calibrate` writes its output once with
+  `--compression none` and once with the default ZIP.
 
 Every luxcheck measurement is a separate process under `/usr/bin/time` (wall seconds, peak
 RSS). Each measurement is repeated `--repeat` times, interleaved with its baseline, and the
 median is reported with the 1-minute load average before it (the machine is shared: compare
 ratios, not seconds). Prints a table and writes one JSON object (`--json-out`). Exits 1 if a
-target of issue 12 is missed (run <= 3x the read floor, peak RSS <= 1.5 GB, >= 10x the
-independent pipeline; illuminance <= 2x the read of the uncompressed file, >= 10x OpenEXR +
+target is missed (issue 21: run <= 3x the read floor, peak RSS <= 1.2 GB, calibrate
+--compression none <= 2x and ZIP <= 4x the read of the uncompressed file; issue 12: >= 10x the
+independent pipeline, illuminance <= 2x the read of the uncompressed file, >= 10x OpenEXR +
 colour-hdri, peak RSS <= 150 MB).
 
 Heavy (a 50 MB EXR, 96 MB of DNGs, minutes): run it on purpose, not in CI.
 
-Usage: scripts/bench_run.py [--luxcheck target/release/luxcheck] [--data DIR] [--repeat 3]
+Usage: scripts/bench_run.py [--luxcheck target/release/luxcheck] [--data target/bench-data/c8k] [--repeat 3]
                             [--skip-python-pipeline] [--json-out FILE]
 """
 
@@ -53,15 +55,15 @@ def load():
 CPU = {}
 
 
-def timed(cmd):
+def timed(cmd, name=None):
     """(wall s, peak RSS MB, stdout) of one process under /usr/bin/time; its CPU seconds
-    (user + system) are appended to CPU[name of the subcommand]."""
+    (user + system) are appended to CPU[name] (default: the subcommand)."""
     with tempfile.NamedTemporaryFile("r", suffix=".time") as tf:
         proc = subprocess.run(["/usr/bin/time", "-f", "%e %M %U %S", "-o", tf.name, *cmd], capture_output=True, text=True)
         if proc.returncode not in (0, 1):
             raise SystemExit(f"{' '.join(cmd)} exited {proc.returncode}: {proc.stderr.strip()}")
         wall, rss_kb, user, system = tf.read().split()[-4:]
-    CPU.setdefault(cmd[1], []).append(float(user) + float(system))
+    CPU.setdefault(name or cmd[1], []).append(float(user) + float(system))
     return float(wall), float(rss_kb) / 1024.0, proc.stdout
 
 
@@ -115,7 +117,7 @@ def median(xs):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--luxcheck", default=default_luxcheck())
-    ap.add_argument("--data", type=Path, default=Path("/work/perf-data/c8k"),
+    ap.add_argument("--data", type=Path, default=REPO / "target/bench-data/c8k",
                     help="capture folder (made with `luxcheck synth` if absent)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-python-pipeline", action="store_true")
@@ -135,7 +137,7 @@ def main() -> int:
     res = {"load_before": load(), "runs": []}
 
     floor, run, run_rss, run_load = [], [], [], []
-    ill, ill_rss, flat_read, chdri, cal, cal_rss = [], [], [], [], [], []
+    ill, ill_rss, flat_read, chdri, cal, cal_rss, cal_none = [], [], [], [], [], [], []
     for i in range(args.repeat):
         run_load.append(load())
         floor.append(cpu_timed("read_floor", read_floor, dngs, hdri)[0])
@@ -151,9 +153,13 @@ def main() -> int:
         t, rss, _ = timed([lux, "calibrate", str(flat), "--lux", "20000", "-o", str(out / "cal.exr"), "--json"])
         cal.append(t)
         cal_rss.append(rss)
+        t, rss, _ = timed([lux, "calibrate", str(flat), "--lux", "20000", "-o", str(out / "cal_none.exr"),
+                           "--compression", "none", "--json"], name="calibrate_none")
+        cal_none.append(t)
+        cal_rss.append(rss)
         print(f"repeat {i + 1}/{args.repeat}: load {run_load[-1]:.1f}  floor {floor[-1]:.2f} s  run {run[-1]:.2f} s "
               f"({run_rss[-1]:.0f} MB)  illuminance {ill[-1]:.3f} s  file read {flat_read[-1]:.3f} s  "
-              f"colour-hdri {chdri[-1]:.2f} s  calibrate {cal[-1]:.2f} s", flush=True)
+              f"colour-hdri {chdri[-1]:.2f} s  calibrate {cal[-1]:.2f} s (none {cal_none[-1]:.2f} s)", flush=True)
 
     summary = json.loads((out / "run0" / "summary.json").read_text())
     timings = summary["rows"][0].get("timings", {})
@@ -170,7 +176,7 @@ def main() -> int:
     t = {
         "read_floor_s": median(floor), "run_s": median(run), "run_peak_rss_mb": max(run_rss),
         "illuminance_s": median(ill), "illuminance_peak_rss_mb": max(ill_rss), "uncompressed_read_s": median(flat_read),
-        "openexr_colour_hdri_s": median(chdri), "calibrate_s": median(cal), "calibrate_peak_rss_mb": max(cal_rss),
+        "openexr_colour_hdri_s": median(chdri), "calibrate_s": median(cal), "calibrate_none_s": median(cal_none), "calibrate_peak_rss_mb": max(cal_rss),
         "python_pipeline_s": pipeline, "load_avg_1min": run_load, "load_after": load(),
         "stage_timings_first_run": timings,
         "cpu_s": {k: median(v) for k, v in CPU.items()},
@@ -178,11 +184,12 @@ def main() -> int:
     c = t["cpu_s"]
     targets = [
         ("run / read floor", t["run_s"] / t["read_floor_s"], "<=", 3.0),
-        ("run peak RSS, GB", t["run_peak_rss_mb"] / 1024, "<=", 1.5),
+        ("run peak RSS, GB", t["run_peak_rss_mb"] / 1024, "<=", 1.2),
         ("illuminance / uncompressed read", t["illuminance_s"] / t["uncompressed_read_s"], "<=", 2.0),
         ("OpenEXR+colour-hdri / illuminance", t["openexr_colour_hdri_s"] / t["illuminance_s"], ">=", 10.0),
         ("illuminance peak RSS, MB", t["illuminance_peak_rss_mb"], "<=", 150.0),
-        ("calibrate / uncompressed read", t["calibrate_s"] / t["uncompressed_read_s"], "<=", 2.0),
+        ("calibrate --compression none / uncompressed read", t["calibrate_none_s"] / t["uncompressed_read_s"], "<=", 2.0),
+        ("calibrate (ZIP) / uncompressed read", t["calibrate_s"] / t["uncompressed_read_s"], "<=", 4.0),
     ]
     if pipeline is not None:
         targets.append(("Python pipeline / run", pipeline / t["run_s"], ">=", 10.0))
@@ -192,7 +199,8 @@ def main() -> int:
         ("CPU: run / read floor", c["run"] / c["read_floor"]),
         ("CPU: illuminance / uncompressed read", c["illuminance"] / c["uncompressed_read"]),
         ("CPU: OpenEXR+colour-hdri / illuminance", c["openexr_colour_hdri"] / c["illuminance"]),
-        ("CPU: calibrate / uncompressed read", c["calibrate"] / c["uncompressed_read"]),
+        ("CPU: calibrate --compression none / uncompressed read", c["calibrate_none"] / c["uncompressed_read"]),
+        ("CPU: calibrate (ZIP) / uncompressed read", c["calibrate"] / c["uncompressed_read"]),
     ]
     if "python_pipeline" in c:
         cpu_ratios.append(("CPU: Python pipeline / run", c["python_pipeline"] / c["run"]))
@@ -202,10 +210,10 @@ def main() -> int:
             print(f"  {k:<28} {v:10.3f}")
     print("stage timings of the first run (s): " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(timings.items(), key=lambda kv: -kv[1])))
     missed = []
-    print("\ntargets (issue 12):")
+    print("\ntargets (issues 12 and 21):")
     for name, value, op, bound in targets:
         ok = value <= bound if op == "<=" else value >= bound
-        print(f"  {name:<36} {value:8.2f}  target {op} {bound:g}  {'met' if ok else 'MISSED'}")
+        print(f"  {name:<52} {value:8.2f}  target {op} {bound:g}  {'met' if ok else 'MISSED'}")
         if not ok:
             missed.append(name)
     for name, value in cpu_ratios:
