@@ -181,16 +181,23 @@ fn tile_median_scale(tiles: &[(f64, f64)], options: &CompareOptions) -> Option<U
     let estimate = weighted_median(&mut tiles.to_vec()).exp();
     let (mut ci_low, mut ci_high) = (f64::NAN, f64::NAN);
     if options.bootstrap_samples > 0 {
+        // The resamples are drawn in order from one seeded stream (the draws are the cheap
+        // part), a batch at a time, and their medians computed in parallel: the same values
+        // as one resample after another.
+        use rayon::prelude::*;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(options.seed);
-        let mut sample = vec![(0.0, 0.0); tiles.len()];
-        let mut medians: Vec<f64> = (0..options.bootstrap_samples)
-            .map(|_| {
+        let batch = rayon::current_num_threads().max(1) * 4;
+        let mut samples = vec![vec![(0.0, 0.0); tiles.len()]; batch.min(options.bootstrap_samples)];
+        let mut medians: Vec<f64> = Vec::with_capacity(options.bootstrap_samples);
+        while medians.len() < options.bootstrap_samples {
+            let count = batch.min(options.bootstrap_samples - medians.len());
+            for sample in &mut samples[..count] {
                 for s in sample.iter_mut() {
                     *s = tiles[rng.gen_range(0..tiles.len())];
                 }
-                weighted_median(&mut sample)
-            })
-            .collect();
+            }
+            medians.par_extend(samples[..count].par_iter_mut().map(|sample| weighted_median(sample)));
+        }
         medians.sort_by(|a, b| a.total_cmp(b));
         let q = |p: f64| medians[((p * (medians.len() - 1) as f64).round() as usize).min(medians.len() - 1)].exp();
         (ci_low, ci_high) = (q(0.025), q(0.975));

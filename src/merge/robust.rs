@@ -249,8 +249,8 @@ fn merge_pixel(fp: &[FramePixel], gains: &[f64], opts: &MergeOptions, estimates:
             c += 1;
         }
         let median = crate::numeric::weighted_median(&mut items[..c]);
-        // NaN weights: the largest estimate (the last after the sort); none: 0.
-        (median.unwrap_or_else(|| items[..c].last().map_or(0.0, |x| x.0)), 0.0)
+        // NaN weights: the largest estimate; none: 0.
+        (median.unwrap_or_else(|| items[..c].iter().map(|x| x.0).max_by(|a, b| a.total_cmp(b)).unwrap_or(0.0)), 0.0)
     };
     let tol = opts.ghost_relative_tolerance * m0;
     let mut num = [0.0f64; 3];

@@ -69,8 +69,18 @@ pub fn type8_quantiles<const K: usize>(data: &mut [f64], taus: [f64; K]) -> [f64
 
 /// Weighted median of `(value, weight)` pairs: the smallest value whose cumulative weight
 /// (values in ascending `total_cmp` order) reaches half the total weight — with unit weights
-/// the lower median `x[(n − 1) / 2]`. `items` is sorted by value. `None` when `items` is empty
-/// or no cumulative weight reaches half (NaN weights).
+/// the lower median `x[(n − 1) / 2]`. `None` when `items` is empty or no cumulative weight
+/// reaches half (NaN weights). `items` is reordered (sorted when it holds at most
+/// [`SORTED_BELOW`] pairs).
+///
+/// Found by quickselect in expected O(n) rather than by sorting: each step partitions the
+/// remaining range around its middle rank (`select_nth_unstable_by`) and keeps the side where
+/// the cumulative weight crosses half. The value is the sort-and-walk definition's: which of
+/// several equal values lands on which side does not matter, because the crossing happens
+/// inside a run of equal values or not at all whatever their order. With integer weights (the
+/// pixel counts of [`crate::compare`]'s tile medians) every partial sum is exact, so the result
+/// is the very value a sort and a walk return; with fractional weights the partial sums are
+/// added in another order and may round differently at an exact tie with half.
 ///
 /// ```
 /// use luxcheck::numeric::weighted_median;
@@ -78,17 +88,36 @@ pub fn type8_quantiles<const K: usize>(data: &mut [f64], taus: [f64; K]) -> [f64
 /// assert_eq!(weighted_median(&mut [(1.0, 1.0), (2.0, 1.0)]), Some(1.0)); // lower median
 /// ```
 pub fn weighted_median(items: &mut [(f64, f64)]) -> Option<f64> {
-    items.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let by_value = |a: &(f64, f64), b: &(f64, f64)| a.0.total_cmp(&b.0);
     let half = 0.5 * items.iter().map(|x| x.1).sum::<f64>();
-    let mut acc = 0.0;
-    for &(v, w) in items.iter() {
-        acc += w;
-        if acc >= half {
+    // Invariant: the crossing lies in items[lo..hi]; `below` is the weight sorted before lo.
+    let (mut lo, mut hi, mut below) = (0usize, items.len(), 0.0f64);
+    while hi - lo > SORTED_BELOW {
+        let rank = (hi - lo) / 2;
+        let (left, pivot, _) = items[lo..hi].select_nth_unstable_by(rank, by_value);
+        let left_weight: f64 = left.iter().map(|x| x.1).sum();
+        let pivot = *pivot;
+        if below + left_weight >= half {
+            hi = lo + rank;
+        } else if below + left_weight + pivot.1 >= half {
+            return Some(pivot.0);
+        } else {
+            below += left_weight + pivot.1;
+            lo += rank + 1;
+        }
+    }
+    items[lo..hi].sort_by(by_value);
+    for &(v, w) in &items[lo..hi] {
+        below += w;
+        if below >= half {
             return Some(v);
         }
     }
     None
 }
+
+/// Ranges of at most this many pairs are sorted and walked by [`weighted_median`].
+pub const SORTED_BELOW: usize = 32;
 
 #[cfg(test)]
 mod tests {
@@ -135,6 +164,51 @@ mod tests {
         assert!((p25 - (2.0 + (10.0 + 1.0 / 3.0) * 0.25 + 1.0 / 3.0 - 2.0)).abs() < 1e-12);
         assert!(type8_quantiles(&mut [], [0.5])[0].is_nan());
         assert!(type8_quantiles(&mut [1.0], [1.5])[0].is_nan());
+    }
+
+    /// The definition written out: sort by value, walk the cumulative weight.
+    fn sort_and_walk(items: &[(f64, f64)]) -> Option<f64> {
+        let mut sorted = items.to_vec();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let half = 0.5 * sorted.iter().map(|x| x.1).sum::<f64>();
+        let mut acc = 0.0;
+        sorted.into_iter().find(|&(_, w)| {
+            acc += w;
+            acc >= half
+        }).map(|(v, _)| v)
+    }
+
+    /// Quickselect returns the sort-and-walk value bit for bit on integer weights, at sizes
+    /// around the sorted cut-off and far above it, with many ties, zero weights and one
+    /// dominant weight.
+    #[test]
+    fn weighted_median_by_selection_equals_sort_and_walk_on_integer_weights() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        for n in [1usize, 2, 3, 31, 32, 33, 34, 100, 1000, 41_667] {
+            for case in 0..6 {
+                let items: Vec<(f64, f64)> = (0..n)
+                    .map(|_| {
+                        let v = match case {
+                            0 => rng.gen::<f64>().ln(),
+                            1 => rng.gen_range(0..5) as f64, // many ties
+                            _ => rng.gen_range(-1.0..1.0),
+                        };
+                        let w = match case {
+                            2 => rng.gen_range(0..3) as f64, // zero weights
+                            3 => if rng.gen_bool(0.01) { 10_000.0 } else { 1.0 },
+                            _ => rng.gen_range(1..145) as f64,
+                        };
+                        (v, w)
+                    })
+                    .collect();
+                let expected = sort_and_walk(&items);
+                let got = weighted_median(&mut items.clone());
+                assert_eq!(got.map(f64::to_bits), expected.map(f64::to_bits), "n {n} case {case}");
+            }
+        }
+        assert_eq!(weighted_median(&mut []), None);
+        assert_eq!(weighted_median(&mut vec![(1.0, f64::NAN); 100]), None);
     }
 
     #[test]
