@@ -633,10 +633,10 @@ fn read_image<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(Bound<'py, PyArr
 
 /// Writes image (any (height, width, 3) float32/float64 array; float64 is rounded to float32)
 /// as an OpenEXR file: RGB scanlines, `compression` (OpenEXR's name: "none", "rle", "zips",
-/// "zip" (the default), "piz"; lossy ones are a ValueError), written atomically, the colourspace recorded as
-/// the luxcheck:colourspace and chromaticities attributes, `attributes` (str → str) as string
-/// attributes. half=True stores 16-bit half floats and fails (writing nothing) when a value
-/// exceeds ±65504. Non-finite pixels are a ValueError.
+/// "zip" (the default), "piz"; lossy ones are a ValueError), written atomically, the colourspace
+/// recorded as the luxcheck:colourspace and chromaticities attributes, `attributes` (str → str)
+/// as string attributes. half=True stores 16-bit half floats and fails (writing nothing) when a
+/// value exceeds ±65504. Non-finite pixels are a ValueError.
 ///
 /// Library: luxcheck::image::write_exr_compressed (exr crate; libdeflate for ZIP/ZIPS).
 #[pyfunction]
