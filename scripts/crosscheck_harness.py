@@ -47,27 +47,26 @@ implementation of the whole chain, written from the definitions (``docs/referenc
 6. **Metrics** – clipped-luminance ratio Σ min(L_pred, 1)/Σ min(L_raw, 1) over valid pixels;
    log2(pred/raw) median over valid pixels unsaturated in both frames and above 1e-4 in both.
 
-Tolerances (each row of results.csv):
+Tolerances (each row of results.csv), each 10x the largest difference measured for its column
+on the default dataset on 2026-12-22 (log2_p05: 5x), printed by every run beside the margin:
 
-* ``clipped_ratio`` within **0.3 %** relative. Both sides read the same f32 pixels and do the
-  same f64 sums, so calibration and exposure agree to ~1e-12; what differs is *how* each
-  implementation samples the panorama (sub-sample placement, the bilinear kernel at the poles,
-  the fisheye-edge mask, and any future change of the supersampling). Measured on the default
-  dataset with this script: 2×2 instead of 4×4 samples moves a ratio by ≤ 1.2e-5, 8×8 by
-  ≤ 3.9e-6 (docs/validation/crosscheck.md), so 0.3 % leaves 250× room for a legitimate change of
-  the sampler, while a 1 % error of q, the yaw's sign or a black level 35+ codes off is
-  outside it (the self-test shows each).
-* ``log2_median`` within **0.005** (absolute, stops): a median over ~20 000 pixels moves by
-  a fraction of the pixel-to-pixel noise when a few edge pixels enter or leave the set; 0.005
-  stops is 0.35 % — the same size as the ratio tolerance.
-* ``log2_mean`` and ``log2_mad`` within 0.005 like the median; ``log2_p05``/``log2_p95`` within
-  **0.01**: a tail quantile sits where fewer pixels are, so one pixel entering or leaving the set
-  moves it about twice as far as the median.
-* ``ev_exact``/``ev_lagarde2016`` within **1e-9** relative (same f32 pixels, f64 sums in a
-  different order); ``f_number``, ``exposure_time``, ``iso``, ``nd_stops``, ``lux_measured``,
-  ``q`` within **1e-12** relative (exact rationals and one formula).
-* ``frac_sat_pred``/``frac_sat_raw`` within **0.005** absolute: saturation is a threshold, so a
-  pixel whose value differs in the last bits can flip; 0.5 % of ~20 000 pixels is 100 pixels.
+* ``clipped_ratio`` within **1.7e-4** relative (measured 1.745e-5, clean-overcast). Both sides
+  read the same f32 pixels and do the same f64 sums, so calibration and exposure agree to
+  ~1e-12; what differs is *how* each implementation samples the panorama (sub-sample placement,
+  the bilinear kernel at the poles, the fisheye-edge mask). A 1 % error of q, the yaw's sign or
+  a black level 60 codes off is outside it (the self-test shows each).
+* ``log2_median`` within **3.4e-4** stops (measured 3.43e-5): a median over ~20 000 pixels moves
+  by a fraction of the pixel-to-pixel noise when a few edge pixels enter or leave the set.
+* ``log2_mean`` within **4.8e-3** (measured 4.85e-4: a mean is pulled by the few pixels that
+  differ most), ``log2_mad`` within **1.5e-4** (1.50e-5), ``log2_p95`` within **3.5e-3**
+  (3.47e-4), ``log2_p05`` within **0.01** (1.96e-3: the tail with the fewest pixels, where one
+  pixel entering or leaving the set moves the quantile most).
+* ``ev_exact``/``ev_lagarde2016`` and ``scale`` within **2e-14** relative (measured 2.0e-15: the
+  same f32 pixels, f64 sums in a different order); ``f_number``, ``exposure_time``, ``iso``,
+  ``nd_stops``, ``lux_measured``, ``q`` within **1e-12** relative (measured 0: exact rationals
+  and one formula).
+* ``frac_sat_pred``/``frac_sat_raw`` within **one pixel** of the row's valid pixels (measured 0):
+  saturation is a threshold, so a pixel whose value differs in the last bits could flip.
 * A row luxcheck reports as ``error`` must be one this script cannot compute either, and the
   rows of both sides must match one to one (capture × frame × method).
 
@@ -120,12 +119,19 @@ from luxcheck_common import REPO, read_exr  # noqa: E402
 
 SUPERSAMPLE = 4
 NOISE_FLOOR = 1e-4
-TOL_RATIO = 3e-3
-TOL_LOG2_MEDIAN = 5e-3
-TOL_LOG2_TAIL = 1e-2
-TOL_EV = 1e-9
-TOL_EXACT = 1e-12
-TOL_FRAC_SAT = 5e-3
+# Each tolerance is 10x (log2_p05: 5x) the largest difference this script measured for that
+# column on the default dataset (2026-12-22, 44 rows; the run prints the measured worst and the
+# margin of every column), so a change that moves a column by more than a few times its
+# present disagreement fails; the module docstring gives the reasons.
+TOL_RATIO = 1.7e-4        # measured 1.745e-5 (clean-overcast)
+TOL_LOG2_MEDIAN = 3.4e-4  # measured 3.43e-5
+TOL_LOG2_MEAN = 4.8e-3    # measured 4.85e-4
+TOL_LOG2_P05 = 1e-2       # measured 1.96e-3 (5x: the tail quantile with fewest pixels)
+TOL_LOG2_P95 = 3.5e-3     # measured 3.47e-4
+TOL_LOG2_MAD = 1.5e-4     # measured 1.50e-5
+TOL_EV = 2e-14            # measured 2.0e-15 (f64 sums of the same f32 pixels in another order)
+TOL_EXACT = 1e-12         # measured 0: exact rationals and one formula; 1e-12 allows one rounding
+TOL_FRAC_SAT_PIXELS = 1   # measured 0 pixels: at most one pixel may flip at the threshold
 TRUTH_NAME = "truth_crosscheck.json"
 
 
@@ -639,10 +645,10 @@ def compare_rows(ours: dict, rows: list[dict]) -> tuple[list[dict], list[str]]:
         checks = [
             ("clipped_ratio", rel(fnum(t["clipped_ratio"]), o["clipped_ratio"]), TOL_RATIO),
             ("log2_median", dabs("log2_median"), TOL_LOG2_MEDIAN),
-            ("log2_mean", dabs("log2_mean"), TOL_LOG2_MEDIAN),
-            ("log2_p05", dabs("log2_p05"), TOL_LOG2_TAIL),
-            ("log2_p95", dabs("log2_p95"), TOL_LOG2_TAIL),
-            ("log2_mad", dabs("log2_mad"), TOL_LOG2_MEDIAN),
+            ("log2_mean", dabs("log2_mean"), TOL_LOG2_MEAN),
+            ("log2_p05", dabs("log2_p05"), TOL_LOG2_P05),
+            ("log2_p95", dabs("log2_p95"), TOL_LOG2_P95),
+            ("log2_mad", dabs("log2_mad"), TOL_LOG2_MAD),
             ("ev", rel(fnum(t["ev_exact" if key[2] == "exact" else "ev_lagarde2016"]), o["ev"]), TOL_EV),
             ("scale", rel(fnum(t["scale"]), o["scale"]), TOL_EV),
             ("lux_measured", rel(fnum(t["lux_measured"]), o["lux"]), TOL_EXACT),
@@ -651,12 +657,12 @@ def compare_rows(ours: dict, rows: list[dict]) -> tuple[list[dict], list[str]]:
             ("iso", rel(fnum(t["iso"]), o["iso"]), TOL_EXACT),
             ("nd_stops", abs(fnum(t["nd_stops"]) - o["nd_stops"]), TOL_EXACT),
             ("q", rel(fnum(t["q"]), o["q"]), TOL_EXACT),
-            ("frac_sat_pred", abs(fnum(t["frac_sat_pred"]) - o["frac_sat_pred"]), TOL_FRAC_SAT),
-            ("frac_sat_raw", abs(fnum(t["frac_sat_raw"]) - o["frac_sat_raw"]), TOL_FRAC_SAT),
+            ("frac_sat_pred", abs(fnum(t["frac_sat_pred"]) - o["frac_sat_pred"]), TOL_FRAC_SAT_PIXELS / o["n_valid"]),
+            ("frac_sat_raw", abs(fnum(t["frac_sat_raw"]) - o["frac_sat_raw"]), TOL_FRAC_SAT_PIXELS / o["n_valid"]),
         ]
         bad = [(n, d, tol) for n, d, tol in checks if not (d <= tol)]
         lines.append({"row": name, "ratio": fnum(t["clipped_ratio"]), "ours": o["clipped_ratio"],
-                      "d_ratio": checks[0][1], "d_log2": checks[1][1], "bad": bad})
+                      "d_ratio": checks[0][1], "d_log2": checks[1][1], "bad": bad, "checks": checks})
         for n, d, tol in bad:
             tv = t.get({"ev": "ev_exact" if key[2] == "exact" else "ev_lagarde2016", "lux_measured": "lux_measured"}.get(n, n))
             ov = o.get({"lux_measured": "lux"}.get(n, n))
@@ -842,6 +848,18 @@ def main() -> int:
     print("\nworst clipped-ratio agreement per capture:")
     for cap, d in sorted(worst.items()):
         print(f"  {cap:<40} {d:.2e} relative")
+    # Each tolerance against the largest difference measured for its column in this run: the
+    # margin a tolerance leaves (tolerance / worst) is what it can hide.
+    per_column: dict = {}
+    for ln in lines:
+        for n, d, tol in ln.get("checks", []):
+            if not math.isnan(d):
+                w, _ = per_column.get(n, (0.0, tol))
+                per_column[n] = (max(w, d), tol)
+    print("\nworst difference per column (tolerance, tolerance / worst):")
+    for n, (w, tol) in per_column.items():
+        margin = f"{tol / w:.0f}x" if w > 0 else "exact"
+        print(f"  {n:<16} {w:.3e}  (tolerance {tol:g}, {margin})")
     wall = time.perf_counter() - T_START
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lux_txt = f"{lux_seconds:.2f} s" if lux_seconds is not None else "not run (--results)"
@@ -860,7 +878,7 @@ def main() -> int:
         if problems:
             print("FAILED: the cross-check did not catch a perturbed stage:\n  " + "\n  ".join(problems))
             return 1
-    print("OK: every row within tolerance (ratio 0.3 %, log2 median 0.005)")
+    print(f"OK: every row within tolerance (ratio {TOL_RATIO:g} relative, log2 median {TOL_LOG2_MEDIAN:g} stops)")
     return 0
 
 

@@ -16,7 +16,7 @@ before it. Writes `<out>/cost_growth.csv` and the chart as `cost_growth.svg` and
 (drawn with Pillow and by hand as SVG; no matplotlib). `--no-explain` passes `--no-explain` to
 `run` (the csv says so).
 
-Usage: scripts/sweep_cost.py [--luxcheck target/release/luxcheck] [--data /work/perf-data/sweep]
+Usage: scripts/sweep_cost.py [--luxcheck target/release/luxcheck] [--data target/bench-data/sweep]
                              [--out docs/sweeps] [--no-explain] [--only NAME,...]
 """
 
@@ -225,7 +225,7 @@ FIELDS = ["name", "sweeps", "hdri_width", "hdri_height", "frame_w", "frame_h", "
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--luxcheck", default=default_luxcheck())
-    ap.add_argument("--data", type=Path, default=Path("/work/perf-data/sweep"))
+    ap.add_argument("--data", type=Path, default=REPO / "target/bench-data/sweep")
     ap.add_argument("--out", type=Path, default=REPO / "docs/sweeps")
     ap.add_argument("--no-explain", action="store_true")
     ap.add_argument("--only", help="comma-separated point names to (re)measure; the others are kept from the csv")
