@@ -106,8 +106,10 @@ pub fn geometry_maps(camera: &CameraModel) -> (Array2<f64>, Array2<f64>) {
     (ln_cos4, rho2)
 }
 
-/// Fits and selects the explanatory models for one frame, and returns the log2 residual map
-/// `log2(model(pred) / raw)` of luminance after the selected model (NaN where not usable).
+/// Fits and selects the explanatory models for one frame, and, when `residual_map` is asked
+/// for (only the plots draw it), the log2 residual map `log2(model(pred) / raw)` of luminance
+/// after the selected model (NaN where not usable): an exp per pixel and channel, so it is
+/// skipped when nothing draws it.
 ///
 /// `pred`, `raw`: (h, w, 3) channel maps in saturation units; `usable`: pixels with no
 /// saturated channel and every channel above the noise floor; `weights`: luminance weights.
@@ -121,13 +123,17 @@ pub fn explain_models(
     geometry: &(Array2<f64>, Array2<f64>),
     weights: [f64; 3],
     previous: Option<(&Selection, f64)>,
-) -> Result<(Selection, Array2<f64>), ModelError> {
+    residual_map: bool,
+) -> Result<(Selection, Option<Array2<f64>>), ModelError> {
     let (ln_cos4, rho2) = geometry;
     if ln_cos4.dim() != usable.dim() || rho2.dim() != usable.dim() {
         return Err(ModelError::Shape(format!("geometry {:?} vs frame {:?}", ln_cos4.dim(), usable.dim())));
     }
     let obs = models::tile_observations(pred, raw, usable, ln_cos4.view(), rho2.view(), MODEL_TILE)?;
     let selection = models::select_model_from(&obs, previous)?;
+    if !residual_map {
+        return Ok((selection, None));
+    }
     let params = selection.selected().params;
     let residual = par_from_shape_fn(usable.dim(), |(y, x)| {
         if !usable[(y, x)] || !ln_cos4[(y, x)].is_finite() {
@@ -145,7 +151,7 @@ pub fn explain_models(
             f64::NAN
         }
     });
-    Ok((selection, residual))
+    Ok((selection, Some(residual)))
 }
 
 /// `Array2::from_shape_fn` with rows filled in parallel (each element computed independently,

@@ -108,7 +108,9 @@ pub(super) fn check_frame(capture: &Capture, pano: &Panorama, index: usize, fram
         let explained = inputs.geometry.as_ref().and_then(|g| {
             let seed = mix_seed(params.compare.seed, &capture.spec.id, index, mi);
             let warm = previous.as_ref().map(|(sel, prev_scale)| (sel, (prev_scale / scale).ln()));
-            let (explained, selection) = stages.time("explain", || explain_frame(&inputs, &pred, &comparison, g, warm, capture, pano, params, seed));
+            // Only the first method's frame is drawn, and only when plots are written.
+            let draw = sink.wants_images() && mi == 0;
+            let (explained, selection) = stages.time("explain", || explain_frame(&inputs, &pred, &comparison, g, warm, capture, pano, params, seed, draw));
             previous = selection.map(|s| (s, scale)).or(previous.take());
             Some(explained)
         });
@@ -206,12 +208,12 @@ fn frame_flags(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameCompar
 /// Stage 4 ([`FrameExplanation`]): fits and selects the explanatory models (warm-started from
 /// the previous method's selection) and runs the uncertainty budget with `seed`.
 #[allow(clippy::too_many_arguments)]
-fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, geometry: &(Array2<f64>, Array2<f64>), warm: Option<(&Selection, f64)>, capture: &Capture, pano: &Panorama, params: &RunParameters, seed: u64) -> (FrameExplanation, Option<Selection>) {
+fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComparison, geometry: &(Array2<f64>, Array2<f64>), warm: Option<(&Selection, f64)>, capture: &Capture, pano: &Panorama, params: &RunParameters, seed: u64, residual_map: bool) -> (FrameExplanation, Option<Selection>) {
     let raw = &inputs.loaded;
     let pred_rgb = pred.rgb.as_ref().expect("the prediction keeps its channels when the explanation runs");
     let weights = pano.image.colourspace.luminance_weights();
     let usable = comparable_channels(pred_rgb, &raw.rgb, &inputs.valid, &pred.saturated, &raw.saturated, params.compare.noise_floor);
-    let fitted = crate::explain::explain_models(pred_rgb.view(), raw.rgb.view(), usable.view(), geometry, weights, warm);
+    let fitted = crate::explain::explain_models(pred_rgb.view(), raw.rgb.view(), usable.view(), geometry, weights, warm, residual_map);
     let metrics = &comparison.metrics;
     let budget_inputs = crate::explain::BudgetInputs {
         meter_bound: capture.spec.meter_class.map(|c| c.bound()),
@@ -225,7 +227,7 @@ fn explain_frame(inputs: &FrameInputs, pred: &Prediction, comparison: &FrameComp
     let ratio = crate::explain::ClippedRatio::new(pred.luminance.iter().zip(inputs.valid.iter()).filter(|(_, &v)| v).map(|(&p, _)| p));
     let budget = crate::explain::budget::run_budget(&crate::explain::budget::budget_inputs(&budget_inputs), &ratio, params.mc_samples, seed);
     let (mut explanation, residual_map, selection) = match fitted {
-        Ok((selection, residual)) => (crate::explain::explanation(Ok(&selection), Some(budget)), Some(residual), Some(selection)),
+        Ok((selection, residual)) => (crate::explain::explanation(Ok(&selection), Some(budget)), residual, Some(selection)),
         Err(e) => (crate::explain::explanation(Err(&e), Some(budget)), None, None),
     };
     if let Some(info) = &inputs.render {
