@@ -110,7 +110,10 @@ pub fn run(args: &Args, _global: Global) -> anyhow::Result<Outcome> {
         lux: calibration.lux,
         scale: calibration.scale,
         illuminance_after_lux,
-        sample: if args.exr.half { "half" } else { "float" },
+        sample: match sample {
+            ExrSample::Float => "float",
+            ExrSample::Half => "half",
+        },
         compression: args.exr.compression,
     };
     let human = format!(

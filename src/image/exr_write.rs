@@ -30,8 +30,7 @@ use super::{ExrSample, Image, ImageError, COLOURSPACE_ATTRIBUTE};
 /// The lossy ones (PXR24 on float samples, B44, B44A, DWAA, DWAB) are not offered: a written
 /// file holds a measurement (a calibrated HDRI, a merged radiance map), and they would change its
 /// values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ExrCompression {
     /// `NONE`: raw samples, one scanline per block.
     None,
@@ -75,6 +74,13 @@ impl ExrCompression {
 impl std::fmt::Display for ExrCompression {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+/// Serialised as [`ExrCompression::name`], the name `--compression` takes.
+impl serde::Serialize for ExrCompression {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
     }
 }
 
