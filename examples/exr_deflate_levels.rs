@@ -46,7 +46,7 @@ fn main() -> anyhow::Result<()> {
                     let (cpu0, t0) = (cpu_seconds(), Instant::now());
                     let stored = deflate_all(&blocks, deflater, level);
                     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
-                    if best.is_none_or(|(w, _, _)| wall < w) {
+                    if best.map_or(true, |(w, _, _)| wall < w) {
                         best = Some((wall, cpu, stored));
                     }
                 }

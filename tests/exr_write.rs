@@ -119,8 +119,8 @@ fn zip_writer_declares_zip16_increasing_scanlines_with_bgr_channels_and_compress
 
 /// Each compression is declared as OpenEXR's constant of that name, and the compressed ones make
 /// a 601×401 float image, smooth above and black below (as a panorama's ground under a night
-/// sky), smaller than NONE does (NONE is exactly header + offset table + per-line block headers
-/// + raw samples). The black half is what RLE shrinks: its byte-split, delta-coded f32 samples
+/// sky), smaller than NONE does (NONE is exactly header, offset table, per-line block headers
+/// and raw samples). The black half is what RLE shrinks: its byte-split, delta-coded f32 samples
 /// are runs only where the samples repeat byte for byte.
 #[test]
 fn each_compression_is_declared_by_its_openexr_name_and_only_none_stores_the_image_raw() {
